@@ -225,6 +225,9 @@ void MpsSolver<D>::detect_surface() {
     }
     surface_[i] = aux;
   });
+  exposed_ = surface_;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (surface_[i] && need_[i] && is_fluid(i) && mats_[p_.material[i]].gas) surface_[i] = 0;
   if (auto it = p_.scalars.find("surface"); it != p_.scalars.end())
     for (std::size_t i = 0; i < p_.size(); ++i) it->second[i] = surface_[i];
 }

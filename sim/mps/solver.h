@@ -60,6 +60,11 @@ struct MaterialProps {
   double density = 1000.0;   // kg/m^3 (walls: the reference fluid density)
   double viscosity = 0.0;    // dynamic, Pa s
   bool slip = false;         // walls only
+  // Gas of a bubble (sim/mps/water_screen.h): never a Dirichlet p = 0 particle. A gas particle that fails the
+  // free-surface test inside the liquid sits at a spread-out interface, not at the atmosphere; pinning it to p = 0
+  // would pin the whole bubble (its 1/rho coefficients are ~800x the water's) and collapse it. Gas that does touch
+  // the atmosphere leaves the simulation instead (WaterScreen's escape).
+  bool gas = false;
 };
 
 // A wall's geometry, as a last-resort guard: particle walls have gaps between their lattice sites that a fast
@@ -143,6 +148,10 @@ public:
   void mark_for_removal(std::size_t i) { if (i < p_.size()) remove_[i] = 1; }
   // Free-surface flags of the last step (1 = Dirichlet p = 0), and the neighbour lists of the last step.
   const std::vector<char>& surface_flags() const { return surface_; }
+  // The free-surface test itself (number density and auxiliary criterion), before gas particles are exempted from
+  // the Dirichlet condition: a gas particle flagged here is in contact with the atmosphere.
+  const std::vector<char>& exposed_flags() const { return exposed_; }
+  const std::vector<MaterialProps>& materials() const { return mats_; }
   const NeighborList& neighbors() const { return nl_; }
 
   // Phases, public for the benchmarks and tests.
@@ -188,6 +197,7 @@ private:
   NeighborList nl_;
   std::vector<char> need_;      // has a neighbour list: fluid, and walls near fluid
   std::vector<char> surface_;   // Dirichlet p = 0
+  std::vector<char> exposed_;   // free-surface test (surface_ plus exempted gas particles)
   std::vector<int> unknown_;    // PPE row of particle i, or -1
   std::vector<std::uint32_t> row_particle_;
   SparseMatrix A_;

@@ -11,7 +11,8 @@ namespace mpsfx::mps {
 template <int D>
 void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
   const Particles<D>& p = solver.particles();
-  const auto& surface = solver.surface_flags();
+  const auto& surface = solver.surface_flags();   // liquid: free surface (Dirichlet)
+  const auto& exposed = solver.exposed_flags();   // gas: in contact with the atmosphere
   const auto& nl = solver.neighbors();
   const std::size_t n = p.size();
   const double re = solver.lattice_n().re, re2 = re * re;
@@ -70,10 +71,23 @@ void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
   std::size_t left = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (label[i] < 0) continue;
-    const bool exposed = i < surface.size() && surface[i];
+    // Exposed gas leaves when the atmosphere is really next to it: a free-surface liquid neighbour (the edge of a
+    // hole in the screen, or the open surface), or no liquid around it at all. A gas particle that fails the
+    // free-surface test deep in the liquid (a spread-out interface) has neither and stays.
+    bool open_air = i < exposed.size() && exposed[i];
+    if (open_air) {
+      bool liquid_near = false, atmosphere = false;
+      for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+        const auto j = nl.index[k];
+        if (!is(s_.liquid, j) || (p.x[j] - p.x[i]).squaredNorm() >= re2) continue;
+        liquid_near = true;
+        atmosphere = atmosphere || surface[j];
+      }
+      open_air = atmosphere || !liquid_near;
+    }
     const bool through_film =
         next_to_screen[i] && (burst_now[label[i]] || std::binary_search(burst_ids_.begin(), burst_ids_.end(), p.id[i]));
-    if (exposed || through_film) {
+    if (open_air || through_film) {
       solver.mark_for_removal(i);
       ++left;
     }

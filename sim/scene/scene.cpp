@@ -191,6 +191,7 @@ std::vector<mps::MaterialProps> material_props(const SceneSpec& s) {
     p.is_wall = m.kind == "wall";
     p.density = p.is_wall ? rho_ref : m.density;
     p.viscosity = m.viscosity;
+    p.gas = s.bubble.enabled && std::find(s.bubble.gas.begin(), s.bubble.gas.end(), m.name) != s.bubble.gas.end();
     for (const auto& w : s.walls)
       if (w.name == m.name) p.slip = w.slip;
     out.push_back(p);

@@ -163,3 +163,43 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
   EXPECT_DOUBLE_EQ(survived_until[0][1], 0.03);
   EXPECT_LT(survived_until[1][1], 0.01);
 }
+
+// Gas of a bubble is never a Dirichlet (p = 0) particle: with its 1/rho coefficients ~800x the water's, one gas
+// particle pinned to p = 0 pins the whole bubble and collapses it (measured before this rule: the bubble's mean
+// pressure fell from 872 Pa to 5 Pa in one step at t = 0.0122 s). Early in the rise the bubble holds the
+// hydrostatic pressure of its depth, rho_w g (H - y_c) = 1000 * 9.81 * (0.034 - 0.006) = 274.7 Pa.
+TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
+  auto scene = test::load_repo_scene("scenes/bubble_no_tension.json");
+  Simulation<2> sim(scene);
+  const auto& solver = sim.solver();
+  const auto& p = solver.particles();
+  const auto& mats = solver.materials();
+  std::size_t gas = 0, exposed = 0, dirichlet = 0;
+  double psum = 0.0;
+  auto survey = [&] {
+    gas = exposed = dirichlet = 0;
+    psum = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid || !mats[p.material[i]].gas) continue;
+      ++gas;
+      psum += p.p[i];
+      exposed += solver.exposed_flags()[i];
+      dirichlet += solver.surface_flags()[i];
+    }
+  };
+  sim.advance_to(0.003);
+  survey();
+  ASSERT_EQ(gas, 60u);
+  EXPECT_NEAR(psum / double(gas), 1000.0 * 9.81 * (0.034 - 0.006), 0.05 * 274.7);
+  // By t = 0.014 s the bubble's interface has spread (the open problem of issue 5) and some gas particles fail
+  // the free-surface test; none of them may become Dirichlet.
+  try {
+    while (sim.time() < 0.0145 && exposed == 0) {
+      sim.advance_to(sim.time() + 2e-4);
+      survey();
+    }
+  } catch (const DivergenceError&) {
+  }
+  EXPECT_GT(exposed, 0u) << "the rule was not exercised";
+  EXPECT_EQ(dirichlet, 0u);
+}
