@@ -21,13 +21,14 @@ const char* scene_file(int which) {
   return which == 0 ? MPSFX_SOURCE_DIR "/scenes/dambreak_3d.json" : MPSFX_SOURCE_DIR "/scenes/dambreak_3d_fine.json";
 }
 
-// One warmed-up simulation per (scene, linear solver), shared by the benchmarks of this process.
-Simulation<3>& warmed(int which, const std::string& solver = "iccg") {
+// One warmed-up simulation per (scene, linear solver), shared by the benchmarks of this process. An empty solver
+// name keeps the scene's own (what `mpsfx simulate` runs).
+Simulation<3>& warmed(int which, const std::string& solver = "") {
   static std::map<std::pair<int, std::string>, std::unique_ptr<Simulation<3>>> cache;
   auto& slot = cache[{which, solver}];
   if (!slot) {
     SceneSpec s = load_scene(scene_file(which));
-    s.solver.linear_solver = solver;
+    if (!solver.empty()) s.solver.linear_solver = solver;
     slot = std::make_unique<Simulation<3>>(s);
     slot->advance_to(0.1);
   }

@@ -27,19 +27,26 @@ std::int64_t NeighborGrid<D>::key(const Eigen::Matrix<int, D, 1>& c) const {
 template <int D>
 template <class F>
 void NeighborGrid<D>::for_each_neighbor_cell(const Eigen::Matrix<int, D, 1>& c, F&& f) const {
-  // Visits cells in a fixed order (last axis slowest), so results do not depend on threads.
+  for_each_neighbor_run(c, [&](std::int64_t first, std::int64_t last) {
+    for (std::int64_t k = first; k <= last; ++k) f(k);
+  });
+}
+
+template <int D>
+template <class F>
+void NeighborGrid<D>::for_each_neighbor_run(const Eigen::Matrix<int, D, 1>& c, F&& f) const {
+  // Cells adjacent along x have consecutive keys, so the 3^D neighbourhood is 3^(D-1) runs of consecutive
+  // cells, each one contiguous range of sorted_. Fixed order (last axis slowest): results do not depend on threads.
   Eigen::Matrix<int, D, 1> lo, hi;
   for (int k = 0; k < D; ++k) {
     lo[k] = std::max(c[k] - 1, 0);
     hi[k] = std::min(c[k] + 1, dims_[k] - 1);
   }
   if constexpr (D == 2) {
-    for (int y = lo[1]; y <= hi[1]; ++y)
-      for (int x = lo[0]; x <= hi[0]; ++x) f(key(Eigen::Vector2i(x, y)));
+    for (int y = lo[1]; y <= hi[1]; ++y) f(key(Eigen::Vector2i(lo[0], y)), key(Eigen::Vector2i(hi[0], y)));
   } else {
     for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) f(key(Eigen::Vector3i(x, y, z)));
+      for (int y = lo[1]; y <= hi[1]; ++y) f(key(Eigen::Vector3i(lo[0], y, z)), key(Eigen::Vector3i(hi[0], y, z)));
   }
 }
 
@@ -99,10 +106,12 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
       if (!need[i] || !x[i].allFinite()) continue;
       const Vec xi = x[i];
       const std::size_t before = local.size();
-      for_each_neighbor_cell(cell_of(xi), [&](std::int64_t c) {
-        for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-          const std::uint32_t j = sorted_[s];
-          if (j != i && (x[j] - xi).squaredNorm() < r2) local.push_back(j);
+      for_each_neighbor_run(cell_of(xi), [&](std::int64_t first, std::int64_t last) {
+        const std::uint32_t* s = sorted_.data() + cell_start_[first];
+        const std::uint32_t* e = sorted_.data() + cell_start_[last + 1];
+        for (; s != e; ++s) {
+          const std::uint32_t j = *s;
+          if ((x[j] - xi).squaredNorm() < r2 && j != i) local.push_back(j);
         }
       });
       out.offset[i + 1] = static_cast<std::uint32_t>(local.size() - before);

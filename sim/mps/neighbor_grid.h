@@ -47,6 +47,8 @@ private:
   std::int64_t key(const Eigen::Matrix<int, D, 1>& c) const;
   template <class F>
   void for_each_neighbor_cell(const Eigen::Matrix<int, D, 1>& c, F&& f) const;
+  template <class F>
+  void for_each_neighbor_run(const Eigen::Matrix<int, D, 1>& c, F&& f) const;  // f(first cell, last cell)
 
   double h_ = 0.0;
   Vec origin_;
