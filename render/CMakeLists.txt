@@ -25,8 +25,9 @@ file(GLOB_RECURSE RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 add_library(mpsfx_render STATIC ${RENDER_SOURCES})
 target_include_directories(mpsfx_render PUBLIC ${PROJECT_SOURCE_DIR})
 # Trap 5: OSMesa carries its own GL entry points; nothing may link libGL before it.
-target_link_libraries(mpsfx_render PUBLIC mpsfx_sim PRIVATE embree assimp::assimp OpenImageIO::OpenImageIO
-                      PkgConfig::OSMESA)
+# OSMesa is public so that bench_render can time a plain OpenGL draw beside the preview in one process.
+target_link_libraries(mpsfx_render PUBLIC mpsfx_sim PkgConfig::OSMESA PRIVATE embree assimp::assimp
+                      OpenImageIO::OpenImageIO)
 # The path tracer's inner loop: -fno-math-errno lets sqrt compile to one instruction (results are unchanged; only
 # errno would be); -O3 inlines the BSDF and sampling code into the loop. No -ffast-math: results stay reproducible.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/path_tracer.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
