@@ -10,10 +10,12 @@
 //   BM_GlFrame/<mat>/<msaa>  the OSMesa preview: frames per second drawn and read back (mesh uploaded once).
 //   BM_GlPlainDraw         the reference for it: one VBO drawn with a one-line shader into OSMesa's own buffer
 //                          and read back, same mesh, size and camera (what "the plain draw" of the issue means).
+//   BM_GlPreviewVsPlain/<mat>  both interleaved: the ratio preview / plain, as "ratio".
 //
 // Run: build/bench/bench_render --benchmark_counters_tabular=true   (LP_NUM_THREADS sets llvmpipe's threads)
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <ctime>
 
 #define GL_GLEXT_PROTOTYPES 1
@@ -157,71 +159,116 @@ void BM_GlFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_GlFrame)->ArgsProduct({{0, 1}, {1, 4}})->UseManualTime()->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
-GLuint plain_shader(GLenum type, const char* src) {
-  const GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
-  glCompileShader(s);
-  return s;
-}
+// The reference draw: one VBO, a one-line shader, OSMesa's own colour buffer, read back.
+class PlainDraw {
+public:
+  PlainDraw(const RenderConfig& cfg, const TriMesh& m)
+      : w_(cfg.camera.width), h_(cfg.camera.height), count_(static_cast<GLsizei>(m.triangles.size() * 3)) {
+    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+    ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
+    buffer_.resize(static_cast<std::size_t>(w_) * h_ * 4);
+    pixels_.resize(buffer_.size());
+    if (!ctx_ || !make_current()) return;
+    std::vector<float> vtx;
+    for (std::size_t i = 0; i < m.positions.size(); ++i)
+      for (const auto& v : {m.positions[i], m.normals[i]}) vtx.insert(vtx.end(), {v.x(), v.y(), v.z()});
+    GLuint vao, vbo, ebo;
+    glGenVertexArrays(1, &vao);
+    glBindVertexArray(vao);
+    glGenBuffers(1, &vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vtx.size() * 4), vtx.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
+    glGenBuffers(1, &ebo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(m.triangles.size() * 12), m.triangles.data(),
+                 GL_STATIC_DRAW);
+    const GLuint prog = glCreateProgram();
+    glAttachShader(prog, shader(GL_VERTEX_SHADER,
+                                "#version 330 core\nlayout(location=0) in vec3 p; layout(location=1) in vec3 n;"
+                                "uniform mat4 mvp; out vec3 vn; void main(){vn=n; gl_Position=mvp*vec4(p,1);}"));
+    glAttachShader(prog, shader(GL_FRAGMENT_SHADER,
+                                "#version 330 core\nin vec3 vn; out vec4 o;"
+                                "void main(){o=vec4(vec3(max(normalize(vn).z,0.0)),1);}"));
+    glLinkProgram(prog);
+    glUseProgram(prog);
+    const Eigen::Matrix4f mvp = cfg.camera.projection_matrix(0.1f, 10.0f) * cfg.camera.view_matrix();
+    glUniformMatrix4fv(glGetUniformLocation(prog, "mvp"), 1, GL_FALSE, mvp.data());
+    glEnable(GL_DEPTH_TEST);
+    glViewport(0, 0, w_, h_);
+    frame();  // shader JIT
+  }
+  ~PlainDraw() {
+    if (ctx_) OSMesaDestroyContext(ctx_);
+  }
+  bool ok() const { return ctx_ != nullptr; }
+  bool make_current() { return OSMesaMakeCurrent(ctx_, buffer_.data(), GL_UNSIGNED_BYTE, w_, h_); }
+  void frame() {
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glDrawElements(GL_TRIANGLES, count_, GL_UNSIGNED_INT, nullptr);
+    glReadPixels(0, 0, w_, h_, GL_RGBA, GL_UNSIGNED_BYTE, pixels_.data());
+  }
+
+private:
+  static GLuint shader(GLenum type, const char* src) {
+    const GLuint s = glCreateShader(type);
+    glShaderSource(s, 1, &src, nullptr);
+    glCompileShader(s);
+    return s;
+  }
+  OSMesaContext ctx_ = nullptr;
+  int w_, h_;
+  GLsizei count_;
+  std::vector<unsigned char> buffer_, pixels_;
+};
 
 void BM_GlPlainDraw(benchmark::State& state) {
   const RenderConfig cfg = bench_config("tissue", 1, 1);
   const FrameScene fs = bench_scene(cfg);
-  const TriMesh& m = fs.meshes[0].mesh;
-  const int w = cfg.camera.width, h = cfg.camera.height;
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                         OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
-  OSMesaContext ctx = OSMesaCreateContextAttribs(attribs, nullptr);
-  std::vector<unsigned char> buffer(static_cast<std::size_t>(w) * h * 4), pixels(buffer.size());
-  if (!ctx || !OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, w, h)) {
+  PlainDraw plain(cfg, fs.meshes[0].mesh);
+  if (!plain.ok()) {
     state.SkipWithError("OSMesa context");
     return;
   }
-  std::vector<float> vtx;
-  for (std::size_t i = 0; i < m.positions.size(); ++i)
-    for (const auto& v : {m.positions[i], m.normals[i]}) vtx.insert(vtx.end(), {v.x(), v.y(), v.z()});
-  GLuint vao, vbo, ebo;
-  glGenVertexArrays(1, &vao);
-  glBindVertexArray(vao);
-  glGenBuffers(1, &vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, vbo);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vtx.size() * 4), vtx.data(), GL_STATIC_DRAW);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 24, nullptr);
-  glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
-  glGenBuffers(1, &ebo);
-  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(m.triangles.size() * 12), m.triangles.data(),
-               GL_STATIC_DRAW);
-  const GLuint prog = glCreateProgram();
-  glAttachShader(prog, plain_shader(GL_VERTEX_SHADER,
-                                    "#version 330 core\nlayout(location=0) in vec3 p; layout(location=1) in vec3 n;"
-                                    "uniform mat4 mvp; out vec3 vn; void main(){vn=n; gl_Position=mvp*vec4(p,1);}"));
-  glAttachShader(prog, plain_shader(GL_FRAGMENT_SHADER,
-                                    "#version 330 core\nin vec3 vn; out vec4 o;"
-                                    "void main(){o=vec4(vec3(max(normalize(vn).z,0.0)),1);}"));
-  glLinkProgram(prog);
-  glUseProgram(prog);
-  const Eigen::Matrix4f mvp = cfg.camera.projection_matrix(0.1f, 10.0f) * cfg.camera.view_matrix();
-  glUniformMatrix4fv(glGetUniformLocation(prog, "mvp"), 1, GL_FALSE, mvp.data());
-  glEnable(GL_DEPTH_TEST);
-  glViewport(0, 0, w, h);
-  auto frame = [&] {
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(m.triangles.size() * 3), GL_UNSIGNED_INT, nullptr);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
-  };
-  frame();  // shader JIT
   double frames = 0;
   for (auto _ : state) {
-    frame();
+    plain.frame();
     frames += 1;
   }
   state.counters["frames/s"] = benchmark::Counter(frames, benchmark::Counter::kIsRate);
-  OSMesaDestroyContext(ctx);
 }
 BENCHMARK(BM_GlPlainDraw)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+// Preview and plain draw interleaved in one loop, so both see the same machine load: the ratio is what the issue's
+// target (30 frames/s where the plain draw reaches about 68) asks of the preview, >= 0.44.
+void BM_GlPreviewVsPlain(benchmark::State& state) {
+  const RenderConfig cfg = bench_config(kMaterials[state.range(0)], 1, 1);
+  const FrameScene fs = bench_scene(cfg);
+  PlainDraw plain(cfg, fs.meshes[0].mesh);
+  GlRenderer gl;
+  gl.render(cfg, fs);
+  double plain_s = 0, preview_s = 0, frames = 0;
+  const int repeats = 4;
+  for (auto _ : state) {
+    plain.make_current();
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < repeats; ++i) plain.frame();
+    plain_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    GlStats st;
+    benchmark::DoNotOptimize(gl.render_repeated(cfg, fs, repeats, &st));
+    preview_s += st.draw_seconds;
+    frames += repeats;
+  }
+  state.SetLabel(kMaterials[state.range(0)]);
+  state.counters["plain_fps"] = frames / plain_s;
+  state.counters["preview_fps"] = frames / preview_s;
+  state.counters["ratio"] = plain_s / preview_s;
+}
+BENCHMARK(BM_GlPreviewVsPlain)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <stdexcept>
 
 // OSMesa exports every GL entry point itself; never link libGL (DEPENDENCIES.md, trap 5).
@@ -28,6 +29,7 @@ layout(location = 1) in vec3 a_nrm;
 uniform mat4 u_viewproj;
 out vec3 v_pos;
 out vec3 v_nrm;
+invariant gl_Position;  // the depth pre-pass and the shading pass must agree to the bit (GL_EQUAL)
 void main() {
   v_pos = a_pos;
   v_nrm = a_nrm;
@@ -38,19 +40,21 @@ void main() {
 // Shared lighting code: the sky function is the path tracer's (Sky::radiance).
 const char* kCommonFs = R"(
 uniform vec3 u_eye;
-uniform int u_sky;
 uniform vec3 u_zenith, u_horizon, u_ground;
-uniform int u_nlights;
 uniform vec3 u_lpos[8], u_lnrm[8], u_lpower[8];
 uniform float u_lsize[8];
 const float PI = 3.14159265358979;
 vec3 sky(vec3 d) {
-  if (u_sky == 0) return vec3(0.0);
+#if HAS_SKY == 0
+  return vec3(0.0);
+#endif
   return d.y < 0.0 ? u_ground : u_horizon + (u_zenith - u_horizon) * d.y;
 }
 // Cosine-weighted mean of the sky over the hemisphere about n (exact for n = +y and n = -y, blended between).
 vec3 sky_mean(vec3 n) {
-  if (u_sky == 0) return vec3(0.0);
+#if HAS_SKY == 0
+  return vec3(0.0);
+#endif
   vec3 up = u_horizon + (u_zenith - u_horizon) * (2.0 / 3.0);
   return mix(u_ground, up, 0.5 + 0.5 * n.y);
 }
@@ -75,7 +79,7 @@ float smith_vis(float nl, float nv, float a) {  // G / (4 nl nv), height-correla
 // Irradiance of the area lights (each as a point at its centre with the emitter's cosine).
 void diffuse_lights(vec3 p, vec3 n, out vec3 irr) {
   irr = vec3(0.0);
-  for (int i = 0; i < u_nlights; ++i) {
+  for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_lpos[i] - p;
     float d2 = max(dot(l, l), 1e-8);
     l *= inversesqrt(d2);
@@ -88,7 +92,7 @@ void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, float ior, out ve
   irr = vec3(0.0);
   spec = vec3(0.0);
   float nv = max(dot(n, v), 1e-4);
-  for (int i = 0; i < u_nlights; ++i) {
+  for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_lpos[i] - p;
     float d2 = max(dot(l, l), 1e-8);
     l *= inversesqrt(d2);
@@ -140,14 +144,14 @@ void main() {
 #else
   if (dot(n, v) < 0.0) n = -n;  // opaque surfaces are two-sided
   vec3 albedo = u_color;
-  if (u_checker > 0.0) {
-    // The checkerboard fades to its mean colour where a pixel covers many squares (no moire in the distance).
-    vec3 q = v_pos / u_checker;
-    vec3 c = floor(q);
-    albedo = mod(c.x + c.y + c.z, 2.0) > 0.5 ? u_color2 : u_color;
-    vec3 w = fwidth(q);
-    albedo = mix(albedo, 0.5 * (u_color + u_color2), smoothstep(0.25, 1.0, max(w.x, max(w.y, w.z))));
-  }
+#if CHECKER
+  // The checkerboard fades to its mean colour where a pixel covers many squares (no moire in the distance).
+  vec3 q = v_pos / u_checker;
+  vec3 c = floor(q);
+  albedo = mod(c.x + c.y + c.z, 2.0) > 0.5 ? u_color2 : u_color;
+  vec3 w = fwidth(q);
+  albedo = mix(albedo, 0.5 * (u_color + u_color2), smoothstep(0.25, 1.0, max(w.x, max(w.y, w.z))));
+#endif
   vec3 irr, spec;
   vec3 r = reflect(-v, n);
 #if MATERIAL_TYPE == 2
@@ -269,15 +273,44 @@ void release(GpuMesh& g) {
 struct GlRenderer::Impl {
   OSMesaContext ctx = nullptr;
   std::vector<unsigned char> dummy;  // OSMesa's own (unused) colour buffer; we draw into framebuffer objects
-  // One program per material type: llvmpipe runs every branch of a shader under execution masks, so an
-  // uber-shader costs the sum of all material paths per fragment (ten times the plain draw here).
-  GLuint surface[4] = {0, 0, 0, 0}, sky = 0, depth_only = 0, empty_vao = 0;
+  // Shader variants by material type, checkerboard, sky and number of lights, compiled on first use: llvmpipe
+  // runs every branch of a shader under execution masks, uniform conditions included, so an uber-shader costs
+  // the sum of all its paths per fragment (five to ten times the plain draw here).
+  std::map<int, GLuint> surface;
+  GLuint sky = 0, depth_only = 0, empty_vao = 0;
   int fbo_w = 0, fbo_h = 0, fbo_samples = 0;
   GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;       // the scene (multisampled when samples > 1)
   GLuint out_fbo = 0, out_color = 0;                   // single-sample resolve target read back
   GLuint back_fbo = 0, back_depth = 0;                 // nearest back face or opaque surface, as a texture
   GLuint bg_fbo = 0, bg_color = 0;                     // what lies behind a transparent mesh, as a texture
   std::unique_ptr<EmbreeDevice> embree;                // for the camera-inside-geometry check
+  std::map<int, GLuint> skies;                         // sky programs by (sky on, number of lights)
+
+  static std::string defines(int type, bool checker, bool has_sky, int lights) {
+    return fmt::format("#define MATERIAL_TYPE {}\n#define CHECKER {}\n#define HAS_SKY {}\n#define NUM_LIGHTS {}\n",
+                       type, checker ? 1 : 0, has_sky ? 1 : 0, lights);
+  }
+
+  GLuint surface_program(const Material& m, const RenderConfig& cfg) {
+    const int lights = std::min<int>(kMaxGlLights, static_cast<int>(cfg.lights.size()));
+    const bool checker = m.checker_size > 0.0f && m.type != MaterialType::Dielectric && m.type != MaterialType::Conductor;
+    const int key = type_index(m) | (checker ? 4 : 0) | (cfg.sky.enabled ? 8 : 0) | (lights << 4);
+    auto it = surface.find(key);
+    if (it != surface.end()) return it->second;
+    const GLuint p = link(kSurfaceVs, "#version 330 core\n" + defines(type_index(m), checker, cfg.sky.enabled, lights) +
+                                          kCommonFs + kSurfaceFsMain);
+    surface.emplace(key, p);
+    return p;
+  }
+
+  GLuint sky_program(const RenderConfig& cfg) {
+    const int key = cfg.sky.enabled ? 1 : 0;
+    auto it = skies.find(key);
+    if (it != skies.end()) return it->second;
+    const GLuint p = link(kSkyVs, "#version 330 core\n" + defines(0, false, cfg.sky.enabled, 0) + kCommonFs + kSkyFsMain);
+    skies.emplace(key, p);
+    return p;
+  }
 
   Impl() {
     const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
@@ -286,10 +319,6 @@ struct GlRenderer::Impl {
     if (!ctx) throw std::runtime_error("OSMesa: cannot create an OpenGL 3.3 core context");
     dummy.assign(16 * 16 * 4, 0);
     make_current();
-    const std::string header = "#version 330 core\n";
-    for (int t = 0; t < 4; ++t)
-      surface[t] = link(kSurfaceVs, header + "#define MATERIAL_TYPE " + std::to_string(t) + "\n" + kCommonFs + kSurfaceFsMain);
-    sky = link(kSkyVs, header + kCommonFs + kSkyFsMain);
     depth_only = link(kSurfaceVs, kDepthFs);
     glGenVertexArrays(1, &empty_vao);
   }
@@ -298,8 +327,8 @@ struct GlRenderer::Impl {
     if (!ctx) return;
     make_current();
     free_targets();
-    for (GLuint p : surface) glDeleteProgram(p);
-    glDeleteProgram(sky);
+    for (const auto& [key, p] : surface) glDeleteProgram(p);
+    for (const auto& [key, p] : skies) glDeleteProgram(p);
     glDeleteProgram(depth_only);
     glDeleteVertexArrays(1, &empty_vao);
     OSMesaDestroyContext(ctx);
@@ -389,12 +418,10 @@ struct GlRenderer::Impl {
   void set_frame_uniforms(GLuint prog, const RenderConfig& cfg) {
     glUseProgram(prog);
     glUniform3fv(glGetUniformLocation(prog, "u_eye"), 1, cfg.camera.position.data());
-    glUniform1i(glGetUniformLocation(prog, "u_sky"), cfg.sky.enabled ? 1 : 0);
     glUniform3fv(glGetUniformLocation(prog, "u_zenith"), 1, cfg.sky.zenith.data());
     glUniform3fv(glGetUniformLocation(prog, "u_horizon"), 1, cfg.sky.horizon.data());
     glUniform3fv(glGetUniformLocation(prog, "u_ground"), 1, cfg.sky.ground.data());
     const int n = std::min<int>(kMaxGlLights, static_cast<int>(cfg.lights.size()));
-    glUniform1i(glGetUniformLocation(prog, "u_nlights"), n);
     for (int i = 0; i < n; ++i) {
       const AreaLight& l = cfg.lights[i];
       const Rgb power = l.radiance * l.area();
@@ -417,9 +444,11 @@ struct GlRenderer::Impl {
   }
 
   // Binds the material's program and sets its uniforms.
-  GLuint use_material(const Material& m) {
-    const GLuint p = surface[type_index(m)];
+  GLuint use_material(const Material& m, const RenderConfig& cfg, const Eigen::Matrix4f& vp) {
+    const GLuint p = surface_program(m, cfg);
     glUseProgram(p);
+    set_frame_uniforms(p, cfg);
+    glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
     glUniform3fv(glGetUniformLocation(p, "u_color"), 1, m.color.data());
     glUniform3fv(glGetUniformLocation(p, "u_color2"), 1, m.checker_color.data());
     glUniform1f(glGetUniformLocation(p, "u_checker"), m.checker_size);
@@ -449,30 +478,37 @@ struct GlRenderer::Impl {
     // Surfaces keep depth 1 free for the sky (DEPTH_RANGE in the shader).
     glDepthRange(0.0, 0.9999);
     glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
-    for (GLuint p : surface) {
-      set_frame_uniforms(p, cfg);
-      glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
+    std::vector<const GpuMesh*> transparent, opaque;
+    for (const GpuMesh& g : meshes) (cfg.materials[g.material].transmissive() ? transparent : opaque).push_back(&g);
+    // Depth pre-pass, then shading with GL_EQUAL: every pixel runs the material shader once, whatever the overdraw
+    // of a closed mesh drawn in index order.
+    glDepthFunc(GL_LESS);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glUseProgram(depth_only);
+    glUniformMatrix4fv(glGetUniformLocation(depth_only, "u_viewproj"), 1, GL_FALSE, vp.data());
+    for (const GpuMesh* g : opaque) {
+      if (g->floor) glEnable(GL_DEPTH_CLAMP);
+      glBindVertexArray(g->vao);
+      glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
+      if (g->floor) glDisable(GL_DEPTH_CLAMP);
     }
-    std::vector<const GpuMesh*> transparent;
-    for (const GpuMesh& g : meshes) {
-      const Material& m = cfg.materials[g.material];
-      if (m.transmissive()) {
-        transparent.push_back(&g);
-        continue;
-      }
-      use_material(m);
-      if (g.floor) glEnable(GL_DEPTH_CLAMP);
-      glBindVertexArray(g.vao);
-      glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
-      if (g.floor) glDisable(GL_DEPTH_CLAMP);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glDepthFunc(GL_EQUAL);
+    glDepthMask(GL_FALSE);
+    for (const GpuMesh* g : opaque) {
+      use_material(cfg.materials[g->material], cfg, vp);
+      if (g->floor) glEnable(GL_DEPTH_CLAMP);
+      glBindVertexArray(g->vao);
+      glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
+      if (g->floor) glDisable(GL_DEPTH_CLAMP);
     }
 
     // The sky: a full-screen triangle at the far plane, shaded only where the depth buffer is still clear.
     glDepthFunc(GL_LEQUAL);
     glDepthMask(GL_FALSE);
     glDepthRange(0.0, 1.0);
+    const GLuint sky = sky_program(cfg);
     set_frame_uniforms(sky, cfg);
     glUniformMatrix4fv(glGetUniformLocation(sky, "u_inv_viewproj"), 1, GL_FALSE, inv_vp.data());
     glBindVertexArray(empty_vao);
@@ -487,20 +523,12 @@ struct GlRenderer::Impl {
       std::sort(transparent.begin(), transparent.end(),
                 [](const GpuMesh* a, const GpuMesh* b) { return a->view_distance > b->view_distance; });
       glEnable(GL_CULL_FACE);
-      glUseProgram(depth_only);
-      glUniformMatrix4fv(glGetUniformLocation(depth_only, "u_viewproj"), 1, GL_FALSE, vp.data());
-      const GLuint glass = surface[3];
-      glUseProgram(glass);
       glActiveTexture(GL_TEXTURE0);
       glBindTexture(GL_TEXTURE_2D, back_depth);
       glActiveTexture(GL_TEXTURE1);
       glBindTexture(GL_TEXTURE_2D, bg_color);
-      glUniform1i(glGetUniformLocation(glass, "u_back_depth"), 0);
-      glUniform1i(glGetUniformLocation(glass, "u_background"), 1);
-      glUniformMatrix4fv(glGetUniformLocation(glass, "u_viewproj_fs"), 1, GL_FALSE, vp.data());
-      glUniform2f(glGetUniformLocation(glass, "u_inv_size"), 1.0f / static_cast<float>(w), 1.0f / static_cast<float>(h));
-      glUniform1f(glGetUniformLocation(glass, "u_near"), near_plane);
-      glUniform1f(glGetUniformLocation(glass, "u_far"), far_plane);
+      glUseProgram(depth_only);
+      glUniformMatrix4fv(glGetUniformLocation(depth_only, "u_viewproj"), 1, GL_FALSE, vp.data());
       for (const GpuMesh* g : transparent) {
         glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, bg_fbo);
@@ -517,7 +545,13 @@ struct GlRenderer::Impl {
         glBindFramebuffer(GL_FRAMEBUFFER, ms_fbo);
         glDepthMask(GL_FALSE);
         glCullFace(GL_BACK);
-        use_material(cfg.materials[g->material]);
+        const GLuint glass = use_material(cfg.materials[g->material], cfg, vp);
+        glUniform1i(glGetUniformLocation(glass, "u_back_depth"), 0);
+        glUniform1i(glGetUniformLocation(glass, "u_background"), 1);
+        glUniformMatrix4fv(glGetUniformLocation(glass, "u_viewproj_fs"), 1, GL_FALSE, vp.data());
+        glUniform2f(glGetUniformLocation(glass, "u_inv_size"), 1.0f / static_cast<float>(w), 1.0f / static_cast<float>(h));
+        glUniform1f(glGetUniformLocation(glass, "u_near"), near_plane);
+        glUniform1f(glGetUniformLocation(glass, "u_far"), far_plane);
         glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
       }
       glActiveTexture(GL_TEXTURE0);
@@ -525,23 +559,18 @@ struct GlRenderer::Impl {
       glDepthMask(GL_TRUE);
     }
 
-    // 4. Resolve and read back (OpenGL rows run bottom-up).
+    // 4. Resolve, turned upside down on the way (OpenGL rows run bottom-up, images top-down), and read back.
     glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, out_fbo);
-    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBlitFramebuffer(0, 0, w, h, 0, h, w, 0, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, out_fbo);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());
     glBindVertexArray(0);
     if (const GLenum err = glGetError(); err != GL_NO_ERROR)
       throw std::runtime_error(fmt::format("OpenGL error 0x{:x} while drawing", err));
-    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        for (int c = 0; c < 3; ++c)
-          rgb[(static_cast<std::size_t>(y) * w + x) * 3 + c] = rgba[(static_cast<std::size_t>(h - 1 - y) * w + x) * 4 + c];
     return rgb;
   }
 };
