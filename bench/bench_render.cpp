@@ -251,22 +251,30 @@ void BM_GlPreviewVsPlain(benchmark::State& state) {
   PlainDraw plain(cfg, fs.meshes[0].mesh);
   GlRenderer gl;
   gl.render(cfg, fs);
-  double plain_s = 0, preview_s = 0, frames = 0;
+  double plain_s = 0, preview_s = 0, plain_cpu = 0, preview_cpu = 0, frames = 0;
   const int repeats = 4;
   for (auto _ : state) {
     plain.make_current();
+    const double c0 = process_cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < repeats; ++i) plain.frame();
     plain_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double c1 = process_cpu_seconds();
     GlStats st;
     benchmark::DoNotOptimize(gl.render_repeated(cfg, fs, repeats, &st));
+    const double c2 = process_cpu_seconds();
     preview_s += st.draw_seconds;
+    plain_cpu += c1 - c0;
+    preview_cpu += (c2 - c1) * st.draw_seconds / std::max(1e-9, st.draw_seconds + st.upload_seconds);
     frames += repeats;
   }
   state.SetLabel(kMaterials[state.range(0)]);
   state.counters["plain_fps"] = frames / plain_s;
   state.counters["preview_fps"] = frames / preview_s;
   state.counters["ratio"] = plain_s / preview_s;
+  // Process CPU time per frame (llvmpipe's threads included), steadier when other work shares the cores; the
+  // preview's share excludes its (timed) upload in proportion.
+  state.counters["ratio_cpu"] = plain_cpu / preview_cpu;
 }
 BENCHMARK(BM_GlPreviewVsPlain)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 

@@ -1,6 +1,7 @@
 #include "render/gl_renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -29,7 +30,6 @@ layout(location = 1) in vec3 a_nrm;
 uniform mat4 u_viewproj;
 out vec3 v_pos;
 out vec3 v_nrm;
-invariant gl_Position;  // the depth pre-pass and the shading pass must agree to the bit (GL_EQUAL)
 void main() {
   v_pos = a_pos;
   v_nrm = a_nrm;
@@ -58,23 +58,15 @@ vec3 sky_mean(vec3 n) {
   vec3 up = u_horizon + (u_zenith - u_horizon) * (2.0 / 3.0);
   return mix(u_ground, up, 0.5 + 0.5 * n.y);
 }
-float fresnel_dielectric(float ci, float eta) {
-  ci = clamp(ci, -1.0, 1.0);
-  if (ci < 0.0) { eta = 1.0 / eta; ci = -ci; }
-  float s2 = (1.0 - ci * ci) / (eta * eta);
-  if (s2 >= 1.0) return 1.0;
-  float ct = sqrt(1.0 - s2);
-  float rp = (eta * ci - ct) / (eta * ci + ct), rs = (ci - eta * ct) / (ci + eta * ct);
-  return 0.5 * (rp * rp + rs * rs);
+// Schlick's approximation: the preview trades the exact dielectric formula (branches and divisions, all executed
+// by llvmpipe whatever the condition) for five multiplications.
+vec3 schlick(float c, vec3 f0) {
+  float m = 1.0 - clamp(c, 0.0, 1.0), m2 = m * m;
+  return f0 + (1.0 - f0) * (m2 * m2 * m);
 }
 float ggx_d(float nh, float a) {
   float a2 = a * a, d = nh * nh * (a2 - 1.0) + 1.0;
   return a2 / (PI * d * d);
-}
-float smith_vis(float nl, float nv, float a) {  // G / (4 nl nv), height-correlated
-  float a2 = a * a;
-  float gv = nl * sqrt(nv * nv * (1.0 - a2) + a2), gl = nv * sqrt(nl * nl * (1.0 - a2) + a2);
-  return 0.5 / max(gv + gl, 1e-6);
 }
 // Irradiance of the area lights (each as a point at its centre with the emitter's cosine).
 void diffuse_lights(vec3 p, vec3 n, out vec3 irr) {
@@ -87,24 +79,23 @@ void diffuse_lights(vec3 p, vec3 n, out vec3 irr) {
   }
 }
 // Direct light of the area lights (each as a point at its centre, highlight widened by its angular size):
-// irradiance for the diffuse part and the GGX specular radiance with Fresnel from f0 (or the dielectric index).
-void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, float ior, out vec3 irr, out vec3 spec) {
+// irradiance for the diffuse part, and GGX specular radiance with Schlick's Fresnel from f0 and Kelemen &
+// Szirmay-Kalos's visibility 1 / (4 (v.h)^2) in place of the Smith term.
+void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, out vec3 irr, out vec3 spec) {
   irr = vec3(0.0);
   spec = vec3(0.0);
-  float nv = max(dot(n, v), 1e-4);
   for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_lpos[i] - p;
     float d2 = max(dot(l, l), 1e-8);
-    l *= inversesqrt(d2);
+    float inv_d = inversesqrt(d2);
+    l *= inv_d;
     float ce = max(dot(-l, u_lnrm[i]), 0.0), nl = max(dot(n, l), 0.0);
-    vec3 e = u_lpower[i] * ce * nl / d2;
+    vec3 e = u_lpower[i] * (ce * nl * inv_d * inv_d);
     irr += e;
-    float a = clamp(alpha + 0.5 * u_lsize[i] * inversesqrt(d2), 0.02, 1.0);
+    float a = clamp(alpha + 0.5 * u_lsize[i] * inv_d, 0.02, 1.0);
     vec3 h = normalize(l + v);
-    float vh = max(dot(v, h), 0.0);
-    float m = 1.0 - vh, m2 = m * m;
-    vec3 f = ior > 0.0 ? vec3(fresnel_dielectric(vh, ior)) : f0 + (1.0 - f0) * (m2 * m2 * m);
-    spec += e * f * ggx_d(max(dot(n, h), 0.0), a) * smith_vis(nl, nv, a);
+    float vh = max(dot(v, h), 0.05);
+    spec += e * schlick(vh, f0) * (ggx_d(max(dot(n, h), 0.0), a) * 0.25 / (vh * vh));
   }
 }
 )";
@@ -130,9 +121,9 @@ void main() {
   vec3 v = normalize(u_eye - v_pos);
 #if MATERIAL_TYPE == 3
   // Front faces only reach here (back faces are culled): n faces the viewer.
-  float f = fresnel_dielectric(dot(n, v), u_ior);
+  vec3 f = schlick(dot(n, v), u_f0);
   vec3 irr, spec;
-  area_lights(v_pos, n, v, u_alpha, vec3(0.0), u_ior, irr, spec);
+  area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
   vec2 uv = gl_FragCoord.xy * u_inv_size;
   float thickness = clamp(eye_depth(texture(u_back_depth, uv).r) - eye_depth(gl_FragCoord.z), 0.0, 1e3);
   // Screen-space refraction: the background where the refracted ray leaves the volume, approximately.
@@ -155,15 +146,13 @@ void main() {
   vec3 irr, spec;
   vec3 r = reflect(-v, n);
 #if MATERIAL_TYPE == 2
-  area_lights(v_pos, n, v, u_alpha, u_f0, 0.0, irr, spec);
-  float m = 1.0 - max(dot(n, v), 0.0), m2 = m * m;
-  vec3 f = u_f0 + (1.0 - u_f0) * (m2 * m2 * m);
+  area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
+  vec3 f = schlick(dot(n, v), u_f0);
   o_color = vec4(spec + f * mix(sky(r), sky_mean(n), u_alpha), 1.0);
 #elif MATERIAL_TYPE == 1
-  area_lights(v_pos, n, v, u_alpha, vec3(0.0), u_ior, irr, spec);
-  float f = fresnel_dielectric(max(dot(n, v), 0.0), u_ior);
-  float f0 = (u_ior - 1.0) / (u_ior + 1.0);
-  vec3 diffuse = albedo * (1.0 - f0 * f0) * (irr / PI + sky_mean(n));
+  area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
+  vec3 f = schlick(dot(n, v), u_f0);
+  vec3 diffuse = albedo * (1.0 - u_f0) * (irr / PI + sky_mean(n));
   o_color = vec4(diffuse + spec + f * mix(sky(r), sky_mean(n), sqrt(u_alpha)), 1.0);
 #else
   diffuse_lights(v_pos, n, irr);
@@ -237,11 +226,19 @@ struct GpuMesh {
   bool floor = false;          // drawn with depth clamping: it reaches far beyond the depth range
 };
 
+// Uploads a mesh with every triangle wound counter-clockwise as seen from the side its vertex normals point to,
+// so that back-face culling is right whatever winding the file had (the normals, not the winding, say where the
+// outside is, as in the path tracer).
 void upload(GpuMesh& g, const TriMesh& m) {
   std::vector<float> interleaved(m.positions.size() * 6);
   for (std::size_t i = 0; i < m.positions.size(); ++i) {
     std::memcpy(&interleaved[6 * i], m.positions[i].data(), 12);
     std::memcpy(&interleaved[6 * i + 3], m.normals[i].data(), 12);
+  }
+  std::vector<std::array<std::uint32_t, 3>> tris = m.triangles;
+  for (auto& t : tris) {
+    const Eigen::Vector3f fn = (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+    if (fn.dot(m.normals[t[0]] + m.normals[t[1]] + m.normals[t[2]]) < 0.0f) std::swap(t[1], t[2]);
   }
   glGenVertexArrays(1, &g.vao);
   glBindVertexArray(g.vao);
@@ -255,9 +252,8 @@ void upload(GpuMesh& g, const TriMesh& m) {
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
   glGenBuffers(1, &g.ebo);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(m.triangles.size() * 12), m.triangles.data(),
-               GL_STATIC_DRAW);
-  g.count = static_cast<GLsizei>(m.triangles.size() * 3);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(tris.size() * 12), tris.data(), GL_STATIC_DRAW);
+  g.count = static_cast<GLsizei>(tris.size() * 3);
   glBindVertexArray(0);
 }
 
@@ -452,7 +448,9 @@ struct GlRenderer::Impl {
     glUniform3fv(glGetUniformLocation(p, "u_color"), 1, m.color.data());
     glUniform3fv(glGetUniformLocation(p, "u_color2"), 1, m.checker_color.data());
     glUniform1f(glGetUniformLocation(p, "u_checker"), m.checker_size);
-    const Rgb f0 = m.preview_color();
+    // Normal-incidence reflectance: the complex-IOR value for metals, ((n - 1) / (n + 1))^2 for dielectric coats.
+    const float r0 = (m.ior - 1.0f) / (m.ior + 1.0f);
+    const Rgb f0 = m.type == MaterialType::Conductor ? m.preview_color() : Rgb::Constant(r0 * r0);
     glUniform3fv(glGetUniformLocation(p, "u_f0"), 1, f0.data());
     glUniform3fv(glGetUniformLocation(p, "u_absorb"), 1, m.absorption.data());
     glUniform1f(glGetUniformLocation(p, "u_ior"), m.ior);
@@ -481,28 +479,24 @@ struct GlRenderer::Impl {
     glDisable(GL_CULL_FACE);
     std::vector<const GpuMesh*> transparent, opaque;
     for (const GpuMesh& g : meshes) (cfg.materials[g.material].transmissive() ? transparent : opaque).push_back(&g);
-    // Depth pre-pass, then shading with GL_EQUAL: every pixel runs the material shader once, whatever the overdraw
-    // of a closed mesh drawn in index order.
+    // Opaque meshes are closed surfaces seen from outside (a camera inside one is an error): their back faces are
+    // culled, which halves what llvmpipe rasterises and shades. The floor is a single quad, drawn two-sided.
     glDepthFunc(GL_LESS);
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glUseProgram(depth_only);
-    glUniformMatrix4fv(glGetUniformLocation(depth_only, "u_viewproj"), 1, GL_FALSE, vp.data());
-    for (const GpuMesh* g : opaque) {
-      if (g->floor) glEnable(GL_DEPTH_CLAMP);
-      glBindVertexArray(g->vao);
-      glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
-      if (g->floor) glDisable(GL_DEPTH_CLAMP);
-    }
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glDepthFunc(GL_EQUAL);
-    glDepthMask(GL_FALSE);
+    glCullFace(GL_BACK);
+    glFrontFace(GL_CCW);
     for (const GpuMesh* g : opaque) {
       use_material(cfg.materials[g->material], cfg, vp);
-      if (g->floor) glEnable(GL_DEPTH_CLAMP);
+      if (g->floor) {
+        glDisable(GL_CULL_FACE);
+        glEnable(GL_DEPTH_CLAMP);
+      } else {
+        glEnable(GL_CULL_FACE);
+      }
       glBindVertexArray(g->vao);
       glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
       if (g->floor) glDisable(GL_DEPTH_CLAMP);
     }
+    glDisable(GL_CULL_FACE);
 
     // The sky: a full-screen triangle at the far plane, shaded only where the depth buffer is still clear.
     glDepthFunc(GL_LEQUAL);
