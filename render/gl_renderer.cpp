@@ -24,18 +24,32 @@ namespace {
 
 constexpr int kMaxGlLights = 8;
 
-const char* kSurfaceVs = R"(#version 330 core
+// The vertex stage, without its #version line (variants prepend it with their defines).
+const char* kSurfaceVsBody = R"(
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_nrm;
 uniform mat4 u_viewproj;
 out vec3 v_pos;
 out vec3 v_nrm;
+#if MATERIAL_TYPE == 3
+// Screen-space refraction offset, per vertex: where the refracted ray would leave a volume u_depth_guess thick
+// (per-pixel projection cost a third of the liquid's fragment work in llvmpipe).
+uniform vec3 u_eye;
+uniform float u_ior, u_depth_guess;
+out vec2 v_refract;
+#endif
 void main() {
   v_pos = a_pos;
   v_nrm = a_nrm;
   gl_Position = u_viewproj * vec4(a_pos, 1.0);
+#if MATERIAL_TYPE == 3
+  vec3 rd = refract(normalize(a_pos - u_eye), normalize(a_nrm), 1.0 / u_ior);
+  vec4 q = u_viewproj * vec4(a_pos + rd * u_depth_guess, 1.0);
+  v_refract = q.w > 0.0 ? 0.5 * (q.xy / q.w - gl_Position.xy / gl_Position.w) : vec2(0.0);
+#endif
 }
 )";
+const std::string kSurfaceVs = std::string("#version 330 core\n#define MATERIAL_TYPE 0\n") + kSurfaceVsBody;
 
 // Shared lighting code: the sky function is the path tracer's (Sky::radiance).
 const char* kCommonFs = R"(
@@ -103,12 +117,14 @@ void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, out vec3 irr, out
 const char* kSurfaceFsMain = R"(
 in vec3 v_pos;
 in vec3 v_nrm;
+#if MATERIAL_TYPE == 3
+in vec2 v_refract;
+#endif
 out vec4 o_color;
 uniform vec3 u_color, u_color2, u_f0, u_absorb;
 uniform float u_checker, u_ior, u_alpha;
 uniform sampler2D u_back_depth;
 uniform sampler2D u_background;
-uniform mat4 u_viewproj_fs;
 uniform vec2 u_inv_size;
 uniform float u_near, u_far;
 const float DEPTH_RANGE = 0.9999;  // surfaces use [0, DEPTH_RANGE]; 1 is the sky's
@@ -127,10 +143,7 @@ void main() {
   vec2 uv = gl_FragCoord.xy * u_inv_size;
   float thickness = clamp(eye_depth(texture(u_back_depth, uv).r) - eye_depth(gl_FragCoord.z), 0.0, 1e3);
   // Screen-space refraction: the background where the refracted ray leaves the volume, approximately.
-  vec3 rd = refract(-v, n, 1.0 / u_ior);
-  vec4 q = u_viewproj_fs * vec4(v_pos + rd * thickness, 1.0);
-  vec2 quv = clamp(0.5 * q.xy / max(q.w, 1e-6) + 0.5, vec2(0.0), vec2(1.0));
-  vec3 behind = texture(u_background, q.w > 0.0 ? quv : uv).rgb;
+  vec3 behind = texture(u_background, clamp(uv + v_refract, vec2(0.0), vec2(1.0))).rgb;
   o_color = vec4(f * sky(reflect(-v, n)) + spec + (1.0 - f) * exp(-u_absorb * thickness) * behind, 1.0);
 #else
   if (dot(n, v) < 0.0) n = -n;  // opaque surfaces are two-sided
@@ -162,25 +175,22 @@ void main() {
 }
 )";
 
-const char* kSkyVs = R"(#version 330 core
-out vec2 v_ndc;
+const char* kSkyVs = R"(
+uniform mat4 u_inv_viewproj;
+out vec4 v_far;  // homogeneous world point on the far plane: linear over the triangle, divided per fragment
 void main() {
   vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);
-  v_ndc = p;
+  v_far = u_inv_viewproj * vec4(p, 1.0, 1.0);
   gl_Position = vec4(p, 1.0, 1.0);  // at the far plane: depth 1
 }
 )";
-
 const char* kSkyFsMain = R"(
-in vec2 v_ndc;
+in vec4 v_far;
 out vec4 o_color;
-uniform mat4 u_inv_viewproj;
 void main() {
-  vec4 w = u_inv_viewproj * vec4(v_ndc, 1.0, 1.0);
-  o_color = vec4(sky(normalize(w.xyz / w.w - u_eye)), 1.0);
+  o_color = vec4(sky(normalize(v_far.xyz / v_far.w - u_eye)), 1.0);
 }
 )";
-
 const char* kDepthFs = R"(#version 330 core
 void main() {}
 )";
@@ -224,6 +234,7 @@ struct GpuMesh {
   int material = -1;
   float view_distance = 0.0f;  // of the bounding-box centre, for back-to-front order of transparent meshes
   bool floor = false;          // drawn with depth clamping: it reaches far beyond the depth range
+  float depth_guess = 0.0f;    // typical thickness for the preview's refraction offset: a quarter of the box
 };
 
 // Uploads a mesh with every triangle wound counter-clockwise as seen from the side its vertex normals point to,
@@ -293,8 +304,8 @@ struct GlRenderer::Impl {
     const int key = type_index(m) | (checker ? 4 : 0) | (cfg.sky.enabled ? 8 : 0) | (lights << 4);
     auto it = surface.find(key);
     if (it != surface.end()) return it->second;
-    const GLuint p = link(kSurfaceVs, "#version 330 core\n" + defines(type_index(m), checker, cfg.sky.enabled, lights) +
-                                          kCommonFs + kSurfaceFsMain);
+    const std::string head = "#version 330 core\n" + defines(type_index(m), checker, cfg.sky.enabled, lights);
+    const GLuint p = link(head + kSurfaceVsBody, head + kCommonFs + kSurfaceFsMain);
     surface.emplace(key, p);
     return p;
   }
@@ -303,7 +314,8 @@ struct GlRenderer::Impl {
     const int key = cfg.sky.enabled ? 1 : 0;
     auto it = skies.find(key);
     if (it != skies.end()) return it->second;
-    const GLuint p = link(kSkyVs, "#version 330 core\n" + defines(0, false, cfg.sky.enabled, 0) + kCommonFs + kSkyFsMain);
+    const std::string head = "#version 330 core\n" + defines(0, false, cfg.sky.enabled, 0);
+    const GLuint p = link(head + kSkyVs, head + kCommonFs + kSkyFsMain);
     skies.emplace(key, p);
     return p;
   }
@@ -390,8 +402,8 @@ struct GlRenderer::Impl {
     glGenTextures(1, &bg_color);
     glBindTexture(GL_TEXTURE_2D, bg_color);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8_ALPHA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     glGenFramebuffers(1, &bg_fbo);
@@ -542,7 +554,7 @@ struct GlRenderer::Impl {
         const GLuint glass = use_material(cfg.materials[g->material], cfg, vp);
         glUniform1i(glGetUniformLocation(glass, "u_back_depth"), 0);
         glUniform1i(glGetUniformLocation(glass, "u_background"), 1);
-        glUniformMatrix4fv(glGetUniformLocation(glass, "u_viewproj_fs"), 1, GL_FALSE, vp.data());
+        glUniform1f(glGetUniformLocation(glass, "u_depth_guess"), g->depth_guess);
         glUniform2f(glGetUniformLocation(glass, "u_inv_size"), 1.0f / static_cast<float>(w), 1.0f / static_cast<float>(h));
         glUniform1f(glGetUniformLocation(glass, "u_near"), near_plane);
         glUniform1f(glGetUniformLocation(glass, "u_far"), far_plane);
@@ -561,8 +573,7 @@ struct GlRenderer::Impl {
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
-    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());
-    glBindVertexArray(0);
+    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());    glBindVertexArray(0);
     if (const GLenum err = glGetError(); err != GL_NO_ERROR)
       throw std::runtime_error(fmt::format("OpenGL error 0x{:x} while drawing", err));
     return rgb;
@@ -604,6 +615,7 @@ Image GlRenderer::render_repeated(const RenderConfig& cfg, const FrameScene& sce
     g.material = sm.material;
     const Eigen::AlignedBox3f b = sm.mesh.bounds();
     g.view_distance = (b.center() - cfg.camera.position).norm();
+    g.depth_guess = 0.25f * b.sizes().minCoeff();
     box.extend(b);
     meshes.push_back(g);
   }

@@ -2,8 +2,8 @@
 // The fast preview: off-screen OpenGL 3.3 core through OSMesa (llvmpipe), same camera, lights and material colours
 // as the path tracer. Opaque surfaces (closed, back faces culled; triangles rewound to agree with the vertex
 // normals at upload): Lambert + GGX highlights from the area lights (treated as points with the emitter's cosine;
-// Schlick Fresnel, Kelemen visibility), the sky as hemispheric ambient and as a reflected environment. Liquids and other dielectrics:
-// Fresnel-weighted transparency, F x reflected sky + (1 - F) x exp(-sigma d) x what lies behind, with the thickness
+// Schlick Fresnel, Kelemen visibility), the sky as hemispheric ambient and as a reflected environment.
+// Liquids and other dielectrics: Fresnel-weighted transparency, F x reflected sky + (1 - F) x exp(-sigma d) x what lies behind, with the thickness
 // d measured per pixel between the front face and the nearest back face (or opaque surface) behind it, and the
 // background looked up where the refracted ray leaves (screen-space refraction). Shading is in linear light; the
 // framebuffer encodes 8-bit sRGB.
