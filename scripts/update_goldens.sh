@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Deliberately refreshes the golden images in tests/golden/ from the current renderers (never run by CI).
-# Review the new images (e.g. `build/app/mpsfx imgdiff OLD NEW --heatmap diff.png` against `git show HEAD:...`)
-# before committing them. Usage: scripts/update_goldens.sh [BUILD_DIR]
+# Review the new images before committing them, e.g. `git show HEAD:tests/golden/X.png > /tmp/old.png` and
+# `build/app/mpsfx imgdiff /tmp/old.png tests/golden/X.png --heatmap /tmp/diff.png`. Usage: scripts/update_goldens.sh [BUILD_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${1:-${BUILD_DIR:-build}}
