@@ -47,4 +47,5 @@ namespace mpsfx::cli {
 void add_simulate(CLI::App& app, int& exit_code);
 void add_info(CLI::App& app, int& exit_code);
 void add_export(CLI::App& app, int& exit_code);
+void add_surface(CLI::App& app, int& exit_code);
 }  // namespace mpsfx::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   mpsfx::cli::add_info(app, exit_code);
   mpsfx::cli::add_export(app, exit_code);
+  mpsfx::cli::add_surface(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

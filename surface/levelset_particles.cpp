@@ -9,6 +9,7 @@
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetTracker.h>
@@ -42,14 +43,19 @@ struct SphereList {
   void getPosRad(std::size_t i, openvdb::Vec3R& x, openvdb::Real& r) const { x = (*p)[i]; r = radius; }
 };
 
-// Re-normalisation after each tracker step: first-order upwind, one iteration. OpenVDB's default (HJWENO5,
-// three iterations) costs 4-5x more for no measurable change of the surface (docs/surface.md: flatness and
-// volume of the test shapes agree to 0.01 l0); the dilation that widens the band does not move the zero crossing.
+// Re-normalisation after each tracker step (see Renormalization in settings.h). The band-widening dilation
+// after rasterizing always uses first order: fast sweeping recomputes the whole band right after it.
 template <typename Tracker>
-void use_fast_renormalization(Tracker& t) {
-  t.setSpatialScheme(openvdb::math::FIRST_BIAS);
-  t.setTemporalScheme(openvdb::math::TVD_RK1);
-  t.setNormCount(1);
+void set_renormalization(Tracker& t, Renormalization r) {
+  if (r == Renormalization::Weno5) {
+    t.setSpatialScheme(openvdb::math::HJWENO5_BIAS);
+    t.setTemporalScheme(openvdb::math::TVD_RK1);
+    t.setNormCount(3);
+  } else {
+    t.setSpatialScheme(openvdb::math::FIRST_BIAS);
+    t.setTemporalScheme(openvdb::math::TVD_RK1);
+    t.setNormCount(1);
+  }
 }
 
 // Voxels whose centre lies strictly inside some particle's sphere (index space, R in voxels): every voxel the
@@ -110,10 +116,11 @@ MaskTree::Ptr band_around_sign_changes(const FloatGrid::TreeType& tree, int widt
 
 }  // namespace
 
-FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, double radius, double dx, RasterStats* stats) {
+FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, double radius, double dx, RasterStats* stats,
+                                   bool cull_buried) {
   ensure_openvdb_initialized();
   const double R = radius / dx;  // voxel units
-  if (!(R >= 1.5))
+  if (!(R >= 1.5 - 1e-9))
     throw std::invalid_argument(fmt::format("particle radius {:.3g} m is {:.2f} voxels; the level-set rasterizer needs "
                                             ">= 1.5 voxels (smaller voxel or larger radius)", radius, R));
   auto grid = FloatGrid::create(static_cast<float>(kRasterHalfWidth * dx));
@@ -130,7 +137,7 @@ FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, doub
 
   // Buried voxels: inside, and so are all 26 neighbours, so no edge from them crosses the surface. Their value
   // only has to say "inside": they are filled as inactive inside values, which ParticlesToLevelSet skips.
-  MaskTree::Ptr buried = inside_voxels(pts, R, inv_dx);
+  MaskTree::Ptr buried = cull_buried ? inside_voxels(pts, R, inv_dx) : std::make_shared<MaskTree>(false);
   openvdb::tools::erodeActiveValues(*buried, 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
   // A particle writes only voxels closer than R + w to it, which lie within Chebyshev distance K of its nearest
   // voxel. If all of those are buried, its sphere changes no voxel that is not buried: it is not rasterized.
@@ -165,6 +172,7 @@ FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, doub
 
   SphereList list{&kept, radius};
   openvdb::tools::ParticlesToLevelSet<FloatGrid> raster(*grid);
+  raster.setRmin(1.5 - 1e-6);  // R was checked above; keep 1.5 exactly (1.4999999 in floating point) usable
   raster.rasterizeSpheres(list, radius);
   raster.finalize(/*prune=*/true);
 
@@ -188,16 +196,36 @@ FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, doub
     openvdb::tools::pruneLevelSet(grid->tree());
   }
   openvdb::tools::LevelSetTracker<FloatGrid> tracker(*grid);
-  use_fast_renormalization(tracker);
+  set_renormalization(tracker, Renormalization::FirstOrder);
   tracker.resize(kHalfWidth);
-  return grid;
+  // Inside, min(|x - c| - r) understates the depth (|grad| < 1), so an offset would move the surface by more
+  // than asked and the flat-block calibration would not carry over. Solve the Eikonal equation in the band
+  // (fast sweeping, Zhao 2005): a true signed distance with the same zero crossing.
+  return to_signed_distance(*grid);
+}
+
+FloatGrid::Ptr to_signed_distance(const FloatGrid& approx) {
+  if (approx.empty()) return approx.deepCopy();
+  const float bg = approx.background();
+  FloatGrid::Ptr sdf = openvdb::tools::sdfToSdf(approx, 0.0f, 1);
+  // Values that came out beyond the band become inactive inside/outside values, as in any narrow band.
+  for (auto it = sdf->tree().beginValueOn(); it; ++it)
+    if (!(std::abs(*it) < bg)) {
+      it.setValue(*it < 0 ? -bg : bg);
+      it.setValueOff();
+    }
+  sdf->setTransform(approx.transform().copy());
+  sdf->setGridClass(openvdb::GRID_LEVEL_SET);
+  openvdb::tools::changeLevelSetBackground(sdf->tree(), bg);
+  openvdb::tools::pruneLevelSet(sdf->tree());
+  return sdf;
 }
 
 namespace {
 int iterations_for(double time_l0sq, double l0, double dx, double dt_in_dx2) {
   // One LevelSetFilter iteration advances the flow by dt = dt_in_dx2 * dx^2.
   const double t = time_l0sq * l0 * l0;
-  return std::max(1, static_cast<int>(std::ceil(t / (dt_in_dx2 * dx * dx) - 1e-9)));
+  return std::max(1, static_cast<int>(std::lround(t / (dt_in_dx2 * dx * dx))));
 }
 int width_for(double width_l0, double l0, double dx) {
   return std::max(1, static_cast<int>(std::lround(width_l0 * l0 / dx)));
@@ -211,11 +239,11 @@ void offset_steps(Filter& f, double distance, double dx) {
 }
 }  // namespace
 
-void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0) {
+void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0, Renormalization renorm) {
   if (grid.empty()) return;
   const double dx = grid.voxelSize()[0];
   Filter f(grid);
-  use_fast_renormalization(f);
+  set_renormalization(f, renorm);
   for (const FilterOp& op : ops) {
     switch (op.kind) {
       case FilterOp::Kind::Dilate: offset_steps(f, op.amount * l0, dx); break;
@@ -233,10 +261,10 @@ void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0)
   }
 }
 
-void dilate_level_set(FloatGrid& grid, double distance) {
+void dilate_level_set(FloatGrid& grid, double distance, Renormalization renorm) {
   if (grid.empty() || distance == 0.0) return;
   Filter f(grid);
-  use_fast_renormalization(f);
+  set_renormalization(f, renorm);
   offset_steps(f, distance, grid.voxelSize()[0]);
 }
 

@@ -21,15 +21,22 @@ struct RasterStats {
 };
 
 // Union of spheres of `radius` (m) around the points as a narrow-band level set of voxel size dx (m) and
-// half-width kHalfWidth. Particles buried deeper than their stencil are not rasterized; the result is the same.
-// Throws std::invalid_argument if radius < 1.5 voxels (ParticlesToLevelSet would silently drop every particle).
+// half-width kHalfWidth. With cull_buried, particles buried deeper than their stencil are not rasterized; the
+// result is the same (tested). Throws std::invalid_argument if radius < 1.5 voxels (ParticlesToLevelSet would
+// silently drop every particle).
 FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& points, double radius, double dx,
-                                   RasterStats* stats = nullptr);
+                                   RasterStats* stats = nullptr, bool cull_buried = true);
+
+// A narrow-band level set with the zero crossing of `approx` and true distances in its band (fast sweeping).
+FloatGrid::Ptr to_signed_distance(const FloatGrid& approx);
 
 // Runs the filter passes in order (sizes in l0 converted to voxels or iterations for this grid).
-void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0);
+// Mean-curvature flow is phi_t = H |grad phi| with H the mean of the principal curvatures (OpenVDB's
+// convention): a sphere obeys R^2 = R0^2 - 2 t.
+void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0,
+                   Renormalization renorm = Renormalization::FirstOrder);
 // Moves the zero level set by `distance` (m) along the outward normal (negative: inward).
-void dilate_level_set(FloatGrid& grid, double distance);
+void dilate_level_set(FloatGrid& grid, double distance, Renormalization renorm = Renormalization::FirstOrder);
 
 // The zero crossing of `grid` on the vertical line through (x, z), searched in [y0, y1] (m). NaN if none.
 double zero_crossing_height(const FloatGrid& grid, double x, double z, double y0, double y1);

@@ -43,8 +43,8 @@ Reconstructor::Reconstructor(const SurfaceSettings& settings, double l0, int dim
 FloatGrid::Ptr Reconstructor::material_grid(const std::vector<Eigen::Vector3f>& pts) const {
   if (s_.method == Method::LevelSet) {
     FloatGrid::Ptr g = rasterize_particles(pts, s_.levelset.radius * l0_, dx_);
-    apply_filters(*g, s_.levelset.filters, l0_);
-    if (cal_.levelset_offset != 0.0) dilate_level_set(*g, -cal_.levelset_offset);
+    apply_filters(*g, s_.levelset.filters, l0_, s_.levelset.renormalization);
+    if (cal_.levelset_offset != 0.0) dilate_level_set(*g, -cal_.levelset_offset, s_.levelset.renormalization);
     return g;
   }
   return sample_zhu_bridson(pts, cal_.zhu_bridson_radius, s_.mc.kernel_radius * l0_, dx_);
@@ -54,7 +54,7 @@ void Reconstructor::calibrate() {
   // A lattice block wide enough that its centre column does not see the block's sides: the support of the
   // method plus what the filters reach, on each side.
   const double support_l0 = (margin_ - 2.0 * dx_) / l0_;
-  const int half = static_cast<int>(std::ceil(support_l0)) + 3;
+  const int half = static_cast<int>(std::ceil(support_l0)) + 1;
   const int nx = 2 * half, ny = half + 2;
   std::vector<Eigen::Vector3f> block;
   for (int i = 0; i < nx; ++i)
@@ -62,7 +62,7 @@ void Reconstructor::calibrate() {
       for (int k = 0; k < nx; ++k) block.emplace_back((i + 0.5) * l0_, (j + 0.5) * l0_, (k + 0.5) * l0_);
   const double face = ny * l0_;  // the block's top face: l0/2 above the top layer
   // Sample points spread over one lattice cell at the centre, so the mean height is the cell average.
-  constexpr int S = 4;
+  constexpr int S = 16;
   auto sample_xz = [&](int a, int b) {
     return Eigen::Vector2d((half + (a + 0.5) / S) * l0_, (half + (b + 0.5) / S) * l0_);
   };
@@ -88,20 +88,29 @@ void Reconstructor::calibrate() {
   }
 
   if (!s_.calibrate) return;
-  FloatGrid::Ptr g = rasterize_particles(block, s_.levelset.radius * l0_, dx_);
-  apply_filters(*g, s_.levelset.filters, l0_);
+  // The rasterized spheres' top depends a little on where the lattice sits between voxel centres (voxel sizes
+  // that do not divide l0 alias): average over K sub-voxel shifts of the block, vertical ones spanning a voxel.
+  constexpr int K = 4;
   double sum = 0.0;
-  for (int a = 0; a < S; ++a)
-    for (int b = 0; b < S; ++b) {
-      const Eigen::Vector2d xz = sample_xz(a, b);
-      const double h = zero_crossing_height(*g, xz.x(), xz.y(), face - 2.0 * l0_, face + 3.0 * l0_ + s_.levelset.radius * l0_);
-      if (!std::isfinite(h))
-        throw std::invalid_argument("surface: calibration block has no top surface (filters erase it?)");
-      sum += h;
-    }
-  const double h = sum / (S * S);
-  cal_.measured_height = (h - face) / l0_ + 0.5;
-  cal_.levelset_offset = h - face;
+  for (int k = 0; k < K; ++k) {
+    const Eigen::Vector3f shift = (float((k + 0.5) / K * dx_) * Eigen::Vector3f(0.7f, 1.0f, 0.3f));
+    std::vector<Eigen::Vector3f> shifted(block);
+    for (auto& p : shifted) p += shift;
+    FloatGrid::Ptr g = rasterize_particles(shifted, s_.levelset.radius * l0_, dx_);
+    apply_filters(*g, s_.levelset.filters, l0_, s_.levelset.renormalization);
+    for (int a = 0; a < S; ++a)
+      for (int b = 0; b < S; ++b) {
+        const Eigen::Vector2d xz = sample_xz(a, b) + Eigen::Vector2d(shift.x(), shift.z());
+        const double top = face + shift.y();
+        const double h = zero_crossing_height(*g, xz.x(), xz.y(), top - 2.0 * l0_, top + 3.0 * l0_ + s_.levelset.radius * l0_);
+        if (!std::isfinite(h))
+          throw std::invalid_argument("surface: the calibration block has no top surface (do the filters erase it?)");
+        sum += h - top;
+      }
+  }
+  const double h = sum / (K * S * S);
+  cal_.measured_height = h / l0_ + 0.5;
+  cal_.levelset_offset = h;
 }
 
 std::vector<Eigen::Vector3f> Reconstructor::particles_3d(const std::vector<Eigen::Vector3f>& pos) const {

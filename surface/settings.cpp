@@ -29,7 +29,7 @@ std::vector<FilterOp> LevelSetSettings::default_filters() {
   // A morphological closing (dilate, erode) fills the dimples between neighbouring spheres; a short
   // mean-curvature flow then removes what is left of the lattice's bumps. Chosen by the flatness/volume/time
   // chart in docs/surface.md.
-  return {{FilterOp::Kind::Dilate, 0.5}, {FilterOp::Kind::MeanCurvature, 0.02}, {FilterOp::Kind::Erode, 0.5}};
+  return {{FilterOp::Kind::Dilate, 0.5}, {FilterOp::Kind::MeanCurvature, 1.0 / 6.0}, {FilterOp::Kind::Erode, 0.5}};
 }
 
 SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
@@ -44,6 +44,9 @@ SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
   const Params ls = p.child_or_empty("levelset");
   s.levelset.radius = ls.number("radius", 1.0, Range{0.87, 8.0, false, false});
   s.levelset.adaptivity = ls.number("adaptivity", 0.0, Range::closed(0.0, 1.0));
+  s.levelset.renormalization = ls.choice("renormalization", "first_order", {"first_order", "weno5"}) == "weno5"
+                                   ? Renormalization::Weno5
+                                   : Renormalization::FirstOrder;
   if (ls.has("filters")) {
     s.levelset.filters.clear();
     for (const Params& f : ls.objects("filters")) {

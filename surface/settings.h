@@ -23,9 +23,15 @@ struct FilterOp {
 };
 std::string filter_name(FilterOp::Kind k);
 
+// Re-normalisation after every filter pass (LevelSetTracker): first-order upwind, one iteration (fast), or
+// OpenVDB's default HJWENO5 with three iterations (4-5x slower filters; flow rates exact to ~1%, where first
+// order makes mean-curvature flow about 12% too fast and offsets about 1% short; see docs/surface.md).
+enum class Renormalization { FirstOrder, Weno5 };
+
 struct LevelSetSettings {
   double radius = 1.0;       // particle sphere radius, l0 (>= 0.87 so a lattice's spheres overlap)
   std::vector<FilterOp> filters = default_filters();
+  Renormalization renormalization = Renormalization::FirstOrder;
   double adaptivity = 0.0;   // openvdb::tools::volumeToMesh adaptivity in [0, 1]; 0 = uniform quads
   static std::vector<FilterOp> default_filters();
 };

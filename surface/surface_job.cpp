@@ -1,0 +1,224 @@
+#include "surface/surface_job.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+#include "sim/util/params.h"
+#include "sim/util/progress.h"
+#include "surface/ply.h"
+#include "surface/reconstruct.h"
+#include "surface/solids.h"
+#include "surface/vdb_mesh.h"
+
+namespace fs = std::filesystem;
+
+namespace mpsfx::surface {
+
+namespace {
+
+std::string file_safe(const std::string& name) {
+  std::string s = name.empty() ? std::string("unnamed") : name;
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) c = '_';
+  return s;
+}
+
+bool surfaced_kind(const std::string& kind) { return kind != "wall"; }
+
+}  // namespace
+
+fs::path mesh_path(const fs::path& dir, const std::string& material, int frame) {
+  return dir / "mesh" / fmt::format("{}_{:04d}.ply", file_safe(material), frame);
+}
+fs::path level_set_path(const fs::path& dir, const std::string& material, int frame) {
+  return dir / "levelset" / fmt::format("{}_{:04d}.vdb", file_safe(material), frame);
+}
+fs::path solid_path(const fs::path& dir, const std::string& solid, int frame) {
+  return dir / "mesh" / fmt::format("solid_{}_{:04d}.ply", file_safe(solid), frame);
+}
+
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0.0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb * 1024.0;
+  return 0.0;
+}
+
+SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<FrameRecord>& frames,
+                                 const SurfaceJobOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto warn = opt.warn ? opt.warn : [](const std::string& s) { std::fprintf(stderr, "mpsfx: warning: %s\n", s.c_str()); };
+  const fs::path manifest_file = cache_dir(opt.dir) / "manifest.json";
+  if (!(manifest.l0 > 0)) throw InputError(manifest_file.string(), "/l0", "must be positive to size the voxels");
+
+  // Settings: the scene's surface block, then the command line.
+  const Params scene = Params::from_json(manifest.scene.is_object() ? manifest.scene : nlohmann::json::object(),
+                                         manifest.scene_file.empty() ? manifest_file.string() : manifest.scene_file);
+  SurfaceSettings settings = SurfaceSettings::from_params(scene.child_or_empty("surface"), manifest.l0);
+  if (opt.method) settings.method = *opt.method;
+  if (opt.voxel) {
+    if (!(*opt.voxel > 0 && *opt.voxel <= 4)) throw InputError("--voxel", fmt::format("{}", *opt.voxel), "must be in (0, 4] (a fraction of l0)");
+    settings.voxel = *opt.voxel;
+  }
+  const Reconstructor rec(settings, manifest.l0, manifest.dimension);
+
+  // Which materials are surfaced; solids from the scene.
+  std::vector<std::size_t> surfaced;
+  for (std::size_t i = 0; i < manifest.materials.size(); ++i)
+    if (surfaced_kind(manifest.materials[i].kind)) surfaced.push_back(i);
+  const auto solids = solids_from_scene(scene.raw(), scene.file(), manifest.dimension, settings.slab_depth);
+  std::vector<TriangleMesh> solid_meshes;
+  for (const auto& s : solids) solid_meshes.push_back(solid_mesh(s, settings.solid_thickness));
+
+  ensure_writable_dir(opt.dir / "mesh");
+  ensure_writable_dir(opt.dir / "levelset");
+
+  const double limit = opt.memory_limit_bytes > 0 ? opt.memory_limit_bytes : 0.75 * available_memory_bytes();
+  // Frames in flight: a dense fluid occupies about (l0/dx)^3 voxels per particle; 16 bytes per voxel covers
+  // either method's grids. Bounded by the threads TBB may use.
+  std::size_t biggest = 0;
+  for (const auto& r : frames) biggest = std::max(biggest, r.total);
+  double per_frame = 16.0 * double(biggest) * std::pow(1.0 / settings.voxel, 3.0);
+  if (manifest.dimension == 2) per_frame *= 2.0 * std::ceil((0.5 * settings.slab_depth + rec.slab_margin()) / manifest.l0) + 1.0;
+  const std::size_t threads = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
+  std::size_t in_flight = limit > 0 ? static_cast<std::size_t>(std::max(1.0, std::floor(limit / std::max(per_frame, 1.0)))) : 1;
+  in_flight = std::clamp<std::size_t>(in_flight, 1, std::max<std::size_t>(1, std::min(threads, frames.size())));
+
+  SurfaceJobReport report;
+  report.settings = settings;
+  report.frames_in_parallel = in_flight;
+  report.calibration_offset = rec.calibration().levelset_offset;
+  report.calibration_radius = rec.calibration().zhu_bridson_radius;
+
+  Progress progress(fmt::format("surface {}", method_name(settings.method)), double(frames.size()), opt.progress);
+  std::mutex mutex;  // progress, warnings, report
+  std::set<std::string> warned_empty;
+  std::map<std::string, std::size_t> empty_count;
+  std::size_t done = 0;
+
+  auto process = [&](const FrameRecord& r) {
+    const fs::path file = cache_dir(opt.dir) / r.file;
+    const std::string where = fmt::format("frame {}", r.index);
+    ParticleFrame f;
+    try {
+      f = read_frame(file);
+    } catch (const InputError& e) {
+      throw InputError(e.file(), where + (e.where().empty() ? "" : ", " + e.where()), e.reason());
+    }
+    if (f.frame != r.index)
+      throw InputError(file.string(), where, fmt::format("the file holds frame {}, the manifest says {}", f.frame, r.index));
+    if (f.dimension != manifest.dimension)
+      throw InputError(file.string(), where, fmt::format("the file is {}D, the manifest {}D", f.dimension, manifest.dimension));
+
+    std::vector<MaterialParticles> mats(surfaced.size());
+    std::vector<int> slot(manifest.materials.size(), -1);
+    for (std::size_t k = 0; k < surfaced.size(); ++k) {
+      slot[surfaced[k]] = static_cast<int>(k);
+      mats[k].name = manifest.materials[surfaced[k]].name;
+    }
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const std::size_t m = f.material[i];
+      if (m >= manifest.materials.size())
+        throw InputError(file.string(), where, fmt::format("particle {} has material {}, but the manifest lists {} materials", i, m, manifest.materials.size()));
+      if (slot[m] >= 0) mats[slot[m]].positions.push_back(f.position[i]);
+    }
+    // Memory: all materials' grids of the frame coexist during the CSG step.
+    double bytes = 0.0;
+    for (const auto& mp : mats) {
+      if (mp.positions.empty()) continue;
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+      for (const auto& p : mp.positions) {
+        lo = lo.cwiseMin(p.cast<double>());
+        hi = hi.cwiseMax(p.cast<double>());
+      }
+      bytes += rec.estimate_bytes(mp.positions.size(), lo, hi);
+    }
+    if (limit > 0 && bytes * double(in_flight) > limit)
+      throw InputError(file.string(), where,
+                       fmt::format("a voxel of {} l0 needs about {:.1f} GB for this frame ({:.1f} GB allowed for {} frame(s) "
+                                   "in flight); use a larger --voxel", settings.voxel, bytes / 1e9, limit / 1e9, in_flight));
+
+    std::vector<MaterialSurface> surfaces;
+    try {
+      surfaces = rec.reconstruct(mats);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(file.string(), where, e.what());
+    } catch (const std::bad_alloc&) {
+      throw InputError(file.string(), where, fmt::format("out of memory at a voxel of {} l0; use a larger --voxel", settings.voxel));
+    }
+
+    std::size_t tris = 0, empties = 0;
+    for (const auto& s : surfaces) {
+      if (s.particles == 0) {
+        ++empties;
+        std::lock_guard<std::mutex> lock(mutex);
+        ++empty_count[s.name];
+        if (warned_empty.insert(s.name).second)
+          warn(fmt::format("{}: {}: material '{}' has no particles; its mesh and level set are empty (warned once "
+                           "per material)", file.string(), where, s.name));
+      }
+      const std::vector<std::string> comments = {
+          "mpsfx surface", fmt::format("material {}", s.name), fmt::format("frame {} time {}", r.index, f.time),
+          fmt::format("method {} voxel {} l0", method_name(settings.method), settings.voxel),
+          fmt::format("particles {}", s.particles)};
+      write_ply(mesh_path(opt.dir, s.name, r.index), s.mesh, comments);
+      write_level_set(level_set_path(opt.dir, s.name, r.index), *s.level_set, s.name,
+                      {{"mpsfx_material", s.name},
+                       {"mpsfx_frame", std::to_string(r.index)},
+                       {"mpsfx_time", fmt::format("{}", f.time)},
+                       {"mpsfx_method", method_name(settings.method)}});
+      tris += s.mesh.triangle_count();
+    }
+    for (std::size_t k = 0; k < solids.size(); ++k) {
+      TriangleMesh m = solid_meshes[k];
+      m.transform(solid_transform(manifest, r.index, solids[k].name));
+      write_ply(solid_path(opt.dir, solids[k].name, r.index), m,
+                {"mpsfx solid", fmt::format("solid {}", solids[k].name), fmt::format("frame {} time {}", r.index, f.time)});
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    report.frames += 1;
+    report.meshes += surfaces.size();
+    report.empty_meshes += empties;
+    report.solid_meshes += solids.size();
+    report.triangles += tris;
+    progress.milestone(double(++done), fmt::format("frame {} ({} triangles)", r.index, tris));
+  };
+
+  std::size_t next = 0;
+  tbb::parallel_pipeline(
+      in_flight,
+      tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
+                                          [&](tbb::flow_control& fc) -> std::size_t {
+                                            if (next >= frames.size()) fc.stop();
+                                            return next++;
+                                          }) &
+          tbb::make_filter<std::size_t, void>(tbb::filter_mode::parallel, [&](std::size_t k) { process(frames[k]); }));
+
+  for (const auto& [name, n] : empty_count)
+    if (n > 1) warn(fmt::format("material '{}' had no particles in {} frames", name, n));
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  progress.finish(fmt::format("{} frames, {} meshes ({} triangles){} in {}", report.frames, report.meshes + report.solid_meshes,
+                              report.triangles, report.empty_meshes ? fmt::format(", {} empty", report.empty_meshes) : "",
+                              (opt.dir / "mesh").string()));
+  return report;
+}
+
+}  // namespace mpsfx::surface

@@ -1,0 +1,57 @@
+#pragma once
+// `mpsfx surface`: every selected frame of a particle cache -> DIR/mesh/<material>_NNNN.ply (binary PLY with
+// vertex normals), DIR/levelset/<material>_NNNN.vdb (OpenVDB level-set FloatGrid named after the material) and
+// DIR/mesh/solid_<name>_NNNN.ply for the scene's rigid walls. Fluid and elastic materials are surfaced; wall
+// materials are not (their solids come from the scene's definitions). All files are written atomically.
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sim/cache/cache.h"
+#include "surface/settings.h"
+
+namespace mpsfx::surface {
+
+struct SurfaceJobOptions {
+  std::filesystem::path dir;             // holds cache/
+  std::optional<Method> method;          // overrides the scene's surface.method
+  std::optional<double> voxel;           // overrides surface.voxel (in l0)
+  double memory_limit_bytes = 0.0;       // 0: 75% of the memory available when the job starts
+  bool progress = true;
+  // Receives warnings (one line each, e.g. a material without particles); default prints to stderr.
+  std::function<void(const std::string&)> warn;
+};
+
+struct SurfaceJobReport {
+  std::size_t frames = 0;
+  std::size_t meshes = 0;         // material meshes written (empty ones included)
+  std::size_t empty_meshes = 0;
+  std::size_t solid_meshes = 0;
+  std::size_t triangles = 0;      // over all material meshes
+  std::size_t frames_in_parallel = 1;
+  double seconds = 0.0;
+  SurfaceSettings settings;       // after overrides
+  double calibration_offset = 0.0;  // levelset: erosion applied after the filters, m
+  double calibration_radius = 0.0;  // mc: Zhu & Bridson r, m
+};
+
+// Surfaces `frames` (records of `manifest`). Throws InputError naming the frame's file and "frame N" for a
+// missing, truncated or foreign frame file, a frame that disagrees with the manifest, or a voxel size whose
+// grids would not fit in memory; std::invalid_argument for settings the method cannot honour. Frames finished
+// before an error keep their complete files; no file is ever partly written.
+SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<FrameRecord>& frames,
+                                 const SurfaceJobOptions& options);
+
+// Output names: DIR/mesh/<name>_NNNN.ply, DIR/levelset/<name>_NNNN.vdb, DIR/mesh/solid_<name>_NNNN.ply.
+// Characters other than letters, digits, '-' and '_' in a name become '_'.
+std::filesystem::path mesh_path(const std::filesystem::path& dir, const std::string& material, int frame);
+std::filesystem::path level_set_path(const std::filesystem::path& dir, const std::string& material, int frame);
+std::filesystem::path solid_path(const std::filesystem::path& dir, const std::string& solid, int frame);
+
+// Bytes of memory the system reports available (MemAvailable), or 0 if unknown.
+double available_memory_bytes();
+
+}  // namespace mpsfx::surface
