@@ -80,6 +80,16 @@ MovieSummary make_movie(const MovieRequest& req) {
       continue;
     frames.push_back(std::stoi(digits));
   }
+  if (req.frames) {
+    frames.erase(std::remove_if(frames.begin(), frames.end(),
+                                [&](int f) { return f < req.frames->first || f > req.frames->second; }),
+                 frames.end());
+    std::sort(frames.begin(), frames.end());
+    if (frames.empty() || frames.front() != req.frames->first)
+      throw InputError(req.frames_dir.string(), fmt::format("frame {}", req.frames->first), "missing");
+    if (frames.back() != req.frames->second)
+      throw InputError(req.frames_dir.string(), fmt::format("frame {}", req.frames->second), "missing");
+  }
   if (frames.empty()) throw InputError(req.frames_dir.string(), "", "no frame_NNNN.png files to assemble");
   std::sort(frames.begin(), frames.end());
   for (std::size_t i = 1; i < frames.size(); ++i)

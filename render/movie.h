@@ -1,7 +1,9 @@
 #pragma once
 // `mpsfx movie`: DIR/frames/frame_NNNN.png -> DIR/movie.mp4 (H.264, yuv420p) with the ffmpeg executable.
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <utility>
 
 namespace mpsfx::render {
 
@@ -14,6 +16,7 @@ struct MovieRequest {
   double fps = 30.0;
   int crf = 18;                       // x264 quality (0 lossless .. 51)
   std::filesystem::path ffmpeg;       // empty: looked up on $PATH
+  std::optional<std::pair<int, int>> frames;  // first and last frame to use; default: all in frames_dir
 };
 
 struct MovieSummary {

@@ -21,9 +21,13 @@ fs::path frames_dir(const fs::path& dir) { return dir / "frames"; }
 fs::path frame_png(const fs::path& dir, int frame) { return frames_dir(dir) / fmt::format("frame_{:04d}.png", frame); }
 
 RenderConfig make_render_config(const RenderRequest& req, const MeshDirectory& meshes) {
+  return make_render_config(req, std::vector<std::string>(meshes.solids.begin(), meshes.solids.end()));
+}
+
+RenderConfig make_render_config(const RenderRequest& req, const std::vector<std::string>& solids) {
   SceneInfo info;
   info.materials = req.materials;
-  for (const auto& s : meshes.solids) info.solids.push_back(s);
+  info.solids = solids;
   read_scene_extent(req.scene, info);
   const Params scene = Params::from_json(req.scene, req.scene_label);
   RenderConfig cfg = parse_render_config(scene.child_or_empty("render"), info);

@@ -44,6 +44,9 @@ std::filesystem::path frame_png(const std::filesystem::path& dir, int frame);  /
 // The scene's render block read against the manifest materials and the solids present in dir/mesh, with the
 // request's overrides applied.
 RenderConfig make_render_config(const RenderRequest& req, const struct MeshDirectory& meshes);
+// The same check before any mesh exists (`mpsfx run` validates the block before simulating): solids are the
+// names the surface stage will write.
+RenderConfig make_render_config(const RenderRequest& req, const std::vector<std::string>& solids);
 
 RenderSummary render_sequence(const RenderRequest& req);
 

@@ -93,3 +93,38 @@ TEST(Movie, ClearErrors) {
   EXPECT_THROW(make_movie(r), InputError);
   EXPECT_FALSE(std::filesystem::exists(r.output));
 }
+
+TEST(Movie, FrameRangeUsesOnlyThoseFramesAndRequiresItsEnds) {
+  if (find_executable("ffmpeg", std::getenv("PATH") ? std::getenv("PATH") : "").empty())
+    GTEST_SKIP() << "ffmpeg is not installed";
+  TempDir d("movie_range");
+  // Frame 2 and frame 9 lie outside the range (a stale frame of a longer earlier run, a gap before it); frame 9
+  // even has another size, which would fail the whole directory.
+  frames(d.path() / "frames", {2, 4, 5, 6});
+  frames(d.path() / "frames", {9}, 20, 20);
+  MovieRequest r;
+  r.frames_dir = d.path() / "frames";
+  r.output = d.path() / "movie.mp4";
+  r.fps = 10;
+  r.frames = std::make_pair(4, 6);
+  const MovieSummary s = make_movie(r);
+  EXPECT_EQ(s.frames, 3);
+  EXPECT_EQ(s.first_frame, 4);
+  EXPECT_EQ(probe(r.output)["nb_read_frames"], "3");
+  std::filesystem::remove(r.output);
+  r.frames = std::make_pair(4, 7);
+  try {
+    make_movie(r);
+    FAIL() << "missing last frame accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), "frame 7");
+  }
+  r.frames = std::make_pair(3, 6);
+  try {
+    make_movie(r);
+    FAIL() << "missing first frame accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), "frame 3");
+  }
+  EXPECT_FALSE(std::filesystem::exists(r.output));
+}
