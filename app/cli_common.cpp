@@ -62,6 +62,21 @@ FrameRange parse_frame_range(const std::string& text, const std::string& option)
   return r;
 }
 
+std::pair<int, int> parse_image_size(const std::string& text, const std::string& option) {
+  const std::string where = "\"" + text + "\"";
+  const auto x = text.find('x');
+  auto side = [&](std::string_view s) {
+    int v = 0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (s.empty() || ec != std::errc() || end != s.data() + s.size())
+      throw InputError(option, where, "expected WIDTHxHEIGHT in pixels, e.g. 1280x720");
+    return v;
+  };
+  if (x == std::string::npos) throw InputError(option, where, "expected WIDTHxHEIGHT in pixels, e.g. 1280x720");
+  const std::string_view sv(text);
+  return {side(sv.substr(0, x)), side(sv.substr(x + 1))};
+}
+
 std::vector<FrameRecord> select_frames(const Manifest& m, const FrameRange& range,
                                        const std::filesystem::path& out_dir) {
   std::vector<FrameRecord> out;

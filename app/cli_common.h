@@ -4,6 +4,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -29,6 +30,10 @@ struct FrameRange {
 // Frame numbers are integers >= 0. Throws InputError(option, "\"text\"", reason) on anything else or if A > B.
 FrameRange parse_frame_range(const std::string& text, const std::string& option = "--frames");
 
+// Parses --size: "WIDTHxHEIGHT" in whole pixels. Throws InputError(option, "\"text\"", reason) on anything else;
+// the range of each side is the renderer's to check.
+std::pair<int, int> parse_image_size(const std::string& text, const std::string& option = "--size");
+
 }  // namespace mpsfx::cli
 
 namespace mpsfx {
@@ -51,6 +56,7 @@ void add_surface(CLI::App& app, int& exit_code);
 void add_render(CLI::App& app, int& exit_code);
 void add_movie(CLI::App& app, int& exit_code);
 void add_imgdiff(CLI::App& app, int& exit_code);
+void add_run(CLI::App& app, int& exit_code);
 void add_study(CLI::App& app, int& exit_code);
 // Studies register under `mpsfx study`.
 void add_study_dambreak(CLI::App& study, int& exit_code);

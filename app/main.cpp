@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   mpsfx::cli::add_render(app, exit_code);
   mpsfx::cli::add_movie(app, exit_code);
   mpsfx::cli::add_imgdiff(app, exit_code);
+  mpsfx::cli::add_run(app, exit_code);
   mpsfx::cli::add_study(app, exit_code);
   try {
     app.parse(argc, argv);

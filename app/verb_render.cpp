@@ -23,22 +23,6 @@ struct RenderOptions {
   int threads = 0;
 };
 
-std::pair<int, int> parse_size(const std::string& text) {
-  const auto x = text.find('x');
-  int w = 0, h = 0;
-  std::size_t used_w = 0, used_h = 0;
-  try {
-    if (x == std::string::npos) throw std::invalid_argument("no x");
-    w = std::stoi(text.substr(0, x), &used_w);
-    h = std::stoi(text.substr(x + 1), &used_h);
-  } catch (const std::exception&) {
-    throw InputError("--size", "\"" + text + "\"", "expected WIDTHxHEIGHT in pixels, e.g. 1280x720");
-  }
-  if (used_w != x || used_h != text.size() - x - 1)
-    throw InputError("--size", "\"" + text + "\"", "expected WIDTHxHEIGHT in pixels, e.g. 1280x720");
-  return {w, h};
-}
-
 }  // namespace
 
 void add_render(CLI::App& app, int& exit_code) {
@@ -66,7 +50,7 @@ void add_render(CLI::App& app, int& exit_code) {
     for (const auto& f : frames) req.frames.push_back(f.index);
     if (!opt->renderer.empty()) req.renderer = opt->renderer;
     if (opt->spp != 0) req.spp = opt->spp;
-    if (!opt->size.empty()) req.size = parse_size(opt->size);
+    if (!opt->size.empty()) req.size = parse_image_size(opt->size);
     req.exr = opt->exr;
     req.threads = opt->threads;
     req.embree_isa = opt->isa;

@@ -7,8 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/cli_common.h"
 #include "cli_runner.h"
 #include "sim/cache/cache.h"
+#include "sim/util/error.h"
 
 namespace fs = std::filesystem;
 using namespace mpsfx;
@@ -158,4 +160,19 @@ TEST(CliRender, BadInputExitsOneWithTheReason) {
   r = run_mpsfx("render " + (t.path() / "nowhere").string(), t.path());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("manifest"), std::string::npos) << r.err;
+}
+
+TEST(ImageSize, ParsesWidthByHeightAndNamesTheOptionOnErrors) {
+  EXPECT_EQ(cli::parse_image_size("1280x720"), std::make_pair(1280, 720));
+  EXPECT_EQ(cli::parse_image_size("0x10"), std::make_pair(0, 10));  // the range is the renderer's to check
+  for (const std::string bad : {"big", "1280", "1280x", "x720", "12.5x7", "1280x720x3", " 1x2", "1x2 ", "-"}) {
+    try {
+      (void)cli::parse_image_size(bad, "--size");
+      ADD_FAILURE() << "accepted \"" << bad << "\"";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), "--size");
+      EXPECT_EQ(e.where(), "\"" + bad + "\"");
+      EXPECT_NE(e.reason().find("WIDTHxHEIGHT"), std::string::npos);
+    }
+  }
 }

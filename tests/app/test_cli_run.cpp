@@ -1,0 +1,251 @@
+// `mpsfx run` end to end on a tiny 2D dam break (3 frames, 40x30 preview images): every stage runs once, then
+// each stage is skipped or redone exactly as its inputs say, judged by the mtimes of the files on disk and the
+// stamps run keeps; --force redoes all; a diverging simulation stops the pipeline with exit 3 and keeps its
+// frames; bad surface/render settings and a missing ffmpeg are reported before anything is simulated.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.h"
+#include "sim/cache/cache.h"
+
+namespace fs = std::filesystem;
+using mpsfx::test::run_mpsfx;
+
+namespace {
+
+class Scratch {
+public:
+  Scratch() {
+    std::random_device rd;
+    path_ = fs::temp_directory_path() / ("mpsfx_cli_run_" + std::to_string(rd()));
+    fs::create_directories(path_);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+private:
+  fs::path path_;
+};
+
+// 60 particles, frames at t = 0, 0.04, 0.08.
+nlohmann::json tiny_scene() {
+  return nlohmann::json::parse(R"({
+    "name": "tiny_run", "dimension": 2, "l0": 0.02, "gravity": [0, -9.81],
+    "domain": {"min": [-0.1, -0.1], "max": [0.4, 0.4]},
+    "time": {"end": 0.08, "fps": 25},
+    "materials": {"water": {"density": 1000, "viscosity": 1e-3}},
+    "fluid": [{"material": "water", "box": {"min": [0, 0], "max": [0.1, 0.12]}}],
+    "walls": [{"name": "tank", "shape": "tank", "min": [0, 0], "max": [0.3, 0.3]}],
+    "render": {"renderer": "gl", "camera": {"size": [40, 30]}}
+  })");
+}
+
+void write_scene(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(2); }
+
+// mtime of every file run's stages produce or read, by path relative to the output directory.
+using Times = std::map<std::string, fs::file_time_type>;
+Times times(const fs::path& out) {
+  Times t;
+  for (const char* sub : {"cache", "mesh", "frames"})
+    for (const auto& e : fs::directory_iterator(out / sub))
+      if (e.path().filename().string().front() != '.') t[std::string(sub) + "/" + e.path().filename().string()] =
+                                                                  e.last_write_time();
+  t["movie.mp4"] = fs::last_write_time(out / "movie.mp4");
+  return t;
+}
+
+// The files whose mtime differs between two snapshots.
+std::vector<std::string> changed(const Times& before, const Times& after) {
+  std::vector<std::string> c;
+  for (const auto& [name, t] : after) {
+    const auto it = before.find(name);
+    if (it == before.end() || it->second != t) c.push_back(name);
+  }
+  return c;
+}
+
+bool has(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+
+int count(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (std::size_t i = s.find(what); i != std::string::npos; i = s.find(what, i + 1)) ++n;
+  return n;
+}
+
+void set_mtime_ahead(const fs::path& p, int seconds) {
+  fs::last_write_time(p, fs::file_time_type::clock::now() + std::chrono::seconds(seconds));
+}
+
+// The same bytes written again: the file is newer than everything made before, its content unchanged.
+void rewrite(const fs::path& p) {
+  const std::string bytes = mpsfx::test::slurp(p);
+  std::ofstream(p, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+}  // namespace
+
+TEST(CliRun, RunsEveryStageThenOnlyWhatIsStale) {
+  Scratch s;
+  const fs::path scene = s.path() / "tiny.json", out = s.path() / "out";
+  nlohmann::json j = tiny_scene();
+  write_scene(scene, j);
+  const std::string args = "run " + scene.string() + " -o " + out.string() + " --threads 2 -q";
+  auto r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"cache/manifest.json", "mesh/water_0002.ply", "mesh/solid_tank_0000.ply",
+                        "frames/frame_0000.png", "frames/frame_0002.png", "movie.mp4"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_EQ(count(r.err, "up to date"), 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s) with gl at 40x30")) << r.err;
+  EXPECT_TRUE(has(r.out, "done in")) << r.out;
+  EXPECT_FALSE(has(r.err, "elapsed")) << "-q still drew progress: " << r.err;
+  const Times first = times(out);
+  ASSERT_EQ(first.size(), 1u + 3 + 6 + 3 + 1);  // manifest + 3 cache frames, 6 meshes, 3 PNGs, the movie
+
+  // Nothing changed: every stage is skipped and no file is rewritten.
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count(r.err, "up to date"), 4) << r.err;
+  EXPECT_EQ(changed(first, times(out)), std::vector<std::string>{});
+
+  // The scene file touched, not changed: the simulation is judged by content and kept.
+  set_mtime_ahead(scene, 5);
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count(r.err, "up to date"), 4) << r.err;
+
+  // Only the render block changed: cache and meshes are kept, the manifest's scene refreshed, every frame and the
+  // movie redone.
+  j["render"]["exposure"] = 0.5;
+  write_scene(scene, j);
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: simulate up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: movie    3 frames")) << r.err;
+  Times now = times(out);
+  EXPECT_EQ(changed(first, now), (std::vector<std::string>{"cache/manifest.json", "frames/frame_0000.png",
+                                                           "frames/frame_0001.png", "frames/frame_0002.png",
+                                                           "movie.mp4"}));
+  EXPECT_EQ(mpsfx::read_manifest(out).scene["render"]["exposure"], 0.5);
+
+  // One cache frame newer than its meshes: that frame alone is surfaced and rendered again, then the movie.
+  rewrite(out / "cache" / "frame_0001.vdb");
+  Times before = times(out);
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  1 frame(s)")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   1 frame(s)")) << r.err;
+  EXPECT_EQ(changed(before, times(out)),
+            (std::vector<std::string>{"frames/frame_0001.png", "mesh/solid_tank_0001.ply", "mesh/water_0001.ply",
+                                      "movie.mp4"}));
+
+  // A PNG rewritten by someone else (here with the same bytes) is not run's own any more, even though it is
+  // newer than its meshes: it is rendered again.
+  rewrite(out / "frames" / "frame_0002.png");
+  before = times(out);
+  r = run_mpsfx(args + " --no-movie", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   1 frame(s)")) << r.err;
+  EXPECT_FALSE(has(r.err, "run: movie")) << r.err;
+  EXPECT_EQ(changed(before, times(out)), std::vector<std::string>{"frames/frame_0002.png"});
+  // ... and the movie, now older than that frame, is made again by the next run.
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: movie    3 frames")) << r.err;
+
+  // A renderer option is a setting too: --size redoes every frame.
+  r = run_mpsfx(args + " --size 32x24", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s) with gl at 32x24")) << r.err;
+
+  // The surface block changed: every frame surfaced and rendered again, the simulation kept.
+  j["surface"] = {{"voxel", 0.6}};
+  write_scene(scene, j);
+  before = times(out);
+  r = run_mpsfx(args + " --size 32x24", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: simulate up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  3 frame(s)")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
+  EXPECT_EQ(changed(before, times(out)).size(), 1u + 6 + 3 + 1);  // manifest refreshed, no cache frame
+
+  // --force redoes everything: every file is written again.
+  before = times(out);
+  r = run_mpsfx(args + " --size 32x24 --force", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count(r.err, "up to date"), 0) << r.err;
+  EXPECT_EQ(changed(before, times(out)).size(), before.size());
+}
+
+TEST(CliRun, DivergenceStopsThePipelineWithExitThreeAndKeepsTheFrames) {
+  Scratch s;
+  const fs::path scene = s.path() / "diverges.json", out = s.path() / "out";
+  nlohmann::json j = tiny_scene();
+  j["time"]["end"] = 0.4;
+  j["solver"] = {{"dt_fixed", 0.04}};  // Courant number ~90: the first step diverges
+  write_scene(scene, j);
+  const std::string args = "run " + scene.string() + " -o " + out.string() + " -q";
+  auto r = run_mpsfx(args, s.path());
+  EXPECT_EQ(r.status, 3) << r.out << r.err;  // the code `mpsfx simulate` exits with on divergence
+  EXPECT_TRUE(has(r.err, "mpsfx: simulation diverged: step 1")) << r.err;
+  EXPECT_TRUE(has(r.err, "surface, render and movie not run")) << r.err;
+  const mpsfx::Manifest m = mpsfx::read_manifest(out);
+  EXPECT_EQ(m.extra["status"], "diverged");
+  ASSERT_GE(m.frames.size(), 1u);
+  for (const auto& rec : m.frames) EXPECT_NO_THROW(mpsfx::read_frame(mpsfx::cache_dir(out) / rec.file)) << rec.file;
+  EXPECT_FALSE(fs::exists(out / "mesh"));
+  EXPECT_FALSE(fs::exists(out / "frames"));
+  EXPECT_FALSE(fs::exists(out / "movie.mp4"));
+
+  // A diverged cache is never taken as up to date: the next run simulates again (and fails the same way).
+  r = run_mpsfx(args, s.path());
+  EXPECT_EQ(r.status, 3) << r.err;
+  EXPECT_TRUE(has(r.err, "the cache is incomplete: simulating again")) << r.err;
+  EXPECT_FALSE(fs::exists(out / "mesh"));
+}
+
+TEST(CliRun, BadSettingsStopBeforeSimulating) {
+  Scratch s;
+  const fs::path scene = s.path() / "bad.json", out = s.path() / "out";
+  auto expect_refused = [&](const nlohmann::json& j, const std::string& extra, const std::string& message) {
+    write_scene(scene, j);
+    const auto r = run_mpsfx("run " + scene.string() + " -o " + out.string() + " -q " + extra, s.path());
+    EXPECT_EQ(r.status, 1) << message;
+    EXPECT_TRUE(has(r.err, message)) << r.err;
+    EXPECT_FALSE(fs::exists(out / "cache")) << message;
+  };
+  nlohmann::json j = tiny_scene();
+  j["render"]["camera"]["fov"] = 500;
+  expect_refused(j, "", "bad.json: /render/camera/fov");
+  j = tiny_scene();
+  j["render"]["materials"] = {{"water", {{"colour", {1, 0, 0}}}}};  // misspelt key
+  expect_refused(j, "", "/render/materials/water/colour");
+  j = tiny_scene();
+  j["surface"] = {{"method", "marching"}};
+  expect_refused(j, "", "/surface/method");
+  expect_refused(tiny_scene(), "--size 40by30", "WIDTHxHEIGHT");
+  expect_refused(tiny_scene(), "--size 0x30", "--size");
+  // No ffmpeg on PATH: said at once, unless the movie is not wanted.
+  const std::string bin = MPSFX_BINARY;
+  write_scene(scene, tiny_scene());
+  const auto err = s.path() / "err.txt";
+  const int raw = std::system(("env PATH=" + s.path().string() + " " + bin + " run " + scene.string() + " -o " +
+                               out.string() + " -q >/dev/null 2>" + err.string())
+                                  .c_str());
+  EXPECT_EQ(WEXITSTATUS(raw), 1);
+  EXPECT_TRUE(has(mpsfx::test::slurp(err), "ffmpeg: not found on PATH")) << mpsfx::test::slurp(err);
+  EXPECT_FALSE(fs::exists(out / "cache"));
+}
