@@ -234,7 +234,7 @@ struct GpuMesh {
   int material = -1;
   float view_distance = 0.0f;  // of the bounding-box centre, for back-to-front order of transparent meshes
   bool floor = false;          // drawn with depth clamping: it reaches far beyond the depth range
-  float depth_guess = 0.0f;    // typical thickness for the preview's refraction offset: a quarter of the box
+  float depth_guess = 0.0f;    // typical thickness for the preview's refraction offset (refraction_depth)
 };
 
 // Uploads a mesh with every triangle wound counter-clockwise as seen from the side its vertex normals point to,
@@ -273,6 +273,26 @@ void release(GpuMesh& g) {
   glDeleteBuffers(1, &g.ebo);
   glDeleteVertexArrays(1, &g.vao);
   g = GpuMesh{};
+}
+
+// The thickness the preview's refraction offset assumes for a liquid or glass mesh: its mean thickness 2V/A
+// (exact for a flat shell: a tank's wall thickness, not the width of the box it encloses), at most a quarter of
+// its bounding box's smallest side (a blob). Faces are oriented by their vertex normals, as in upload(). A mesh
+// that encloses no volume (open, or inside out) gets the quarter box.
+float refraction_depth(const TriMesh& m) {
+  const float quarter_box = 0.25f * m.bounds().sizes().minCoeff();
+  double volume = 0.0, area = 0.0;
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3d a = m.positions[t[0]].cast<double>(), b = m.positions[t[1]].cast<double>(),
+                          c = m.positions[t[2]].cast<double>();
+    const Eigen::Vector3d fn = (b - a).cross(c - a);
+    const double sign =
+        fn.dot((m.normals[t[0]] + m.normals[t[1]] + m.normals[t[2]]).cast<double>()) < 0.0 ? -1.0 : 1.0;
+    volume += sign * a.dot(b.cross(c)) / 6.0;
+    area += 0.5 * fn.norm();
+  }
+  if (!(volume > 0.0 && area > 0.0)) return quarter_box;
+  return std::min(quarter_box, static_cast<float>(2.0 * volume / area));
 }
 
 }  // namespace
@@ -615,7 +635,7 @@ Image GlRenderer::render_repeated(const RenderConfig& cfg, const FrameScene& sce
     g.material = sm.material;
     const Eigen::AlignedBox3f b = sm.mesh.bounds();
     g.view_distance = (b.center() - cfg.camera.position).norm();
-    g.depth_guess = 0.25f * b.sizes().minCoeff();
+    g.depth_guess = refraction_depth(sm.mesh);
     box.extend(b);
     meshes.push_back(g);
   }

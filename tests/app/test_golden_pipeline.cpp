@@ -105,7 +105,7 @@ void yaw_camera(const fs::path& dir, double deg) {
 // Thresholds against values measured when the goldens were made (docs/render.md): a second run gives 0 (the
 // surface at 1 or 2 threads writes the same bytes, both renderers are deterministic); Embree's SSE4.2 kernels move
 // the path-traced image by 1.8e-4. Deliberate changes: the 1 degree turn moves the images by 0.13 (embree) and
-// 0.095 (gl), a voxel 10% coarser by 0.037 and 0.0075. The preview sees a surface change far less than the path
+// 0.092 (gl), a voxel 10% coarser by 0.037 and 0.0078. The preview sees a surface change far less than the path
 // tracer (no refraction of the floor through the water), hence its tighter threshold; llvmpipe is exact from run
 // to run, at any thread count and vector width.
 const std::vector<Case>& cases() {

@@ -2,6 +2,7 @@
 // through the per-pixel thickness, and the camera check shared with the path tracer.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "fixtures.h"
@@ -77,6 +78,37 @@ TEST(GlRenderer, SilhouetteMatchesThePathTracer) {
   EXPECT_LT(differ, 2.0 * 2.0 * M_PI * r_px);  // at most a two-pixel band along the rim
   EXPECT_NEAR(ax / na, bx / nb, 0.3);
   EXPECT_NEAR(ay / na, by / nb, 0.3);
+}
+
+TEST(GlRenderer, AThinGlassTankDoesNotDisplaceWhatIsInside) {
+  // Seen obliquely (35 degrees) through the 2 cm front wall of a glass tank, a ball moves by
+  // t (tan 35 - tan 22.5) = 6 mm, a quarter of a pixel here. The preview's screen-space refraction assumes the
+  // mesh's mean thickness 2V/A (the wall); a quarter of the tank's width, as before, moved the ball by 2.3 px.
+  const RenderConfig cfg = config(R"({"camera": {"position": [1.5, 0.8, 2.5], "target": [0, 0, 0], "fov": 30,
+      "size": [96, 64]}, "floor": {"enabled": false},
+      "lights": [{"type": "area", "position": [0, 3, 0], "target": [0, 0, 0], "size": [1, 1],
+                  "radiance": [6, 6, 6]}],
+      "materials": {"ball": {"preset": "diffuse", "color": [0.8, 0.8, 0.8]}, "tank": {"preset": "glass"}}})",
+                                  {{"ball", "elastic"}}, {"tank"});
+  FrameScene bare, tanked;
+  add_mesh(bare, cfg, "ball", make_sphere({0, 0, 0}, 0.3f, 32, 64));
+  add_mesh(tanked, cfg, "ball", make_sphere({0, 0, 0}, 0.3f, 32, 64));
+  add_mesh(tanked, cfg, "tank", make_tank({-0.8f, -0.8f, -0.8f}, {0.8f, 0.8f, 0.8f}, 0.02f), true);
+  GlRenderer gl;
+  auto centroid = [](const Image& img) {
+    double sx = 0, sy = 0, w = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        const double v = img.at(x, y)[1] > 0.05f ? 1.0 : 0.0;  // the lit ball; the glass alone stays darker
+        sx += v * x, sy += v * y, w += v;
+      }
+    return std::array<double, 3>{sx / w, sy / w, w};
+  };
+  const auto a = centroid(gl.render(cfg, bare)), b = centroid(gl.render(cfg, tanked));
+  ASSERT_GT(a[2], 100.0);
+  EXPECT_NEAR(b[2], a[2], 0.1 * a[2]);  // the same lit area (the glass dims it by about 8%)
+  EXPECT_NEAR(b[0], a[0], 0.5);
+  EXPECT_NEAR(b[1], a[1], 0.5);
 }
 
 TEST(GlRenderer, TransparencyFollowsBeerLambertThroughThePixelThickness) {
