@@ -3,6 +3,7 @@
 
 #include "fixtures.h"
 #include "render/render_config.h"
+#include "sim/scene/scene.h"
 #include "sim/util/error.h"
 
 using namespace mpsfx;
@@ -143,5 +144,38 @@ TEST(RenderConfig, DefaultCameraFramesTheDomain) {
     EXPECT_LE(px.x(), c.camera.width);
     EXPECT_GE(px.y(), 0.0f);
     EXPECT_LE(px.y(), c.camera.height);
+  }
+}
+
+TEST(RenderConfig, RepositoryScenesFrameTheirFluidAndTankFloor) {
+  // The shipped scenes' render blocks are valid and their cameras show the whole fluid at the start and the
+  // tank's floor from wall to wall (where a dam break runs), with a margin of 2% of the image.
+  for (const char* f : {"scenes/dambreak_2d.json", "scenes/dambreak_3d.json"}) {
+    const SceneSpec s = load_scene(std::filesystem::path(MPSFX_SOURCE_DIR) / f);
+    ASSERT_TRUE(s.json.contains("render")) << f;
+    SceneInfo info;
+    for (const auto& m : s.materials) info.materials.push_back({m.name, m.kind});
+    for (const auto& w : s.walls) info.solids.push_back(w.name);
+    read_scene_extent(s.json, info);
+    const RenderConfig c = parse_render_config(Params::from_json(s.json, f).child("render"), info);
+    std::vector<Eigen::Vector3d> points;
+    // 2D scenes are surfaced as a slab |z| <= 10 l0 (the surface default).
+    const double zlo = s.dimension == 2 ? -10 * s.l0 : 0.0, zhi = s.dimension == 2 ? 10 * s.l0 : 0.0;
+    for (const auto& b : s.fluids)
+      for (int i = 0; i < 8; ++i)
+        points.push_back({i & 1 ? b.box.max.x() : b.box.min.x(), i & 2 ? b.box.max.y() : b.box.min.y(),
+                          s.dimension == 2 ? (i & 4 ? zhi : zlo) : (i & 4 ? b.box.max.z() : b.box.min.z())});
+    for (const auto& w : s.walls)
+      for (int i = 0; i < 4; ++i)
+        points.push_back({i & 1 ? w.box.max.x() : w.box.min.x(), w.box.min.y(),
+                          s.dimension == 2 ? (i & 2 ? zhi : zlo) : (i & 2 ? w.box.max.z() : w.box.min.z())});
+    for (const auto& p : points) {
+      Eigen::Vector2f px;
+      ASSERT_TRUE(c.camera.project(p.cast<float>(), px)) << f;
+      EXPECT_GE(px.x(), 0.02f * c.camera.width) << f << ": " << p.transpose();
+      EXPECT_LE(px.x(), 0.98f * c.camera.width) << f << ": " << p.transpose();
+      EXPECT_GE(px.y(), 0.02f * c.camera.height) << f << ": " << p.transpose();
+      EXPECT_LE(px.y(), 0.98f * c.camera.height) << f << ": " << p.transpose();
+    }
   }
 }
