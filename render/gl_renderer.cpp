@@ -1,9 +1,11 @@
 #include "render/gl_renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <stdexcept>
 
 // OSMesa exports every GL entry point itself; never link libGL (DEPENDENCIES.md, trap 5).
@@ -22,60 +24,68 @@ namespace {
 
 constexpr int kMaxGlLights = 8;
 
-const char* kSurfaceVs = R"(#version 330 core
+// The vertex stage, without its #version line (variants prepend it with their defines).
+const char* kSurfaceVsBody = R"(
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_nrm;
 uniform mat4 u_viewproj;
 out vec3 v_pos;
 out vec3 v_nrm;
+#if MATERIAL_TYPE == 3
+// Screen-space refraction offset, per vertex: where the refracted ray would leave a volume u_depth_guess thick
+// (per-pixel projection cost a third of the liquid's fragment work in llvmpipe).
+uniform vec3 u_eye;
+uniform float u_ior, u_depth_guess;
+out vec2 v_refract;
+#endif
 void main() {
   v_pos = a_pos;
   v_nrm = a_nrm;
   gl_Position = u_viewproj * vec4(a_pos, 1.0);
+#if MATERIAL_TYPE == 3
+  vec3 rd = refract(normalize(a_pos - u_eye), normalize(a_nrm), 1.0 / u_ior);
+  vec4 q = u_viewproj * vec4(a_pos + rd * u_depth_guess, 1.0);
+  v_refract = q.w > 0.0 ? 0.5 * (q.xy / q.w - gl_Position.xy / gl_Position.w) : vec2(0.0);
+#endif
 }
 )";
+const std::string kSurfaceVs = std::string("#version 330 core\n#define MATERIAL_TYPE 0\n") + kSurfaceVsBody;
 
 // Shared lighting code: the sky function is the path tracer's (Sky::radiance).
 const char* kCommonFs = R"(
 uniform vec3 u_eye;
-uniform int u_sky;
 uniform vec3 u_zenith, u_horizon, u_ground;
-uniform int u_nlights;
 uniform vec3 u_lpos[8], u_lnrm[8], u_lpower[8];
 uniform float u_lsize[8];
 const float PI = 3.14159265358979;
 vec3 sky(vec3 d) {
-  if (u_sky == 0) return vec3(0.0);
+#if HAS_SKY == 0
+  return vec3(0.0);
+#endif
   return d.y < 0.0 ? u_ground : u_horizon + (u_zenith - u_horizon) * d.y;
 }
 // Cosine-weighted mean of the sky over the hemisphere about n (exact for n = +y and n = -y, blended between).
 vec3 sky_mean(vec3 n) {
-  if (u_sky == 0) return vec3(0.0);
+#if HAS_SKY == 0
+  return vec3(0.0);
+#endif
   vec3 up = u_horizon + (u_zenith - u_horizon) * (2.0 / 3.0);
   return mix(u_ground, up, 0.5 + 0.5 * n.y);
 }
-float fresnel_dielectric(float ci, float eta) {
-  ci = clamp(ci, -1.0, 1.0);
-  if (ci < 0.0) { eta = 1.0 / eta; ci = -ci; }
-  float s2 = (1.0 - ci * ci) / (eta * eta);
-  if (s2 >= 1.0) return 1.0;
-  float ct = sqrt(1.0 - s2);
-  float rp = (eta * ci - ct) / (eta * ci + ct), rs = (ci - eta * ct) / (ci + eta * ct);
-  return 0.5 * (rp * rp + rs * rs);
+// Schlick's approximation: the preview trades the exact dielectric formula (branches and divisions, all executed
+// by llvmpipe whatever the condition) for five multiplications.
+vec3 schlick(float c, vec3 f0) {
+  float m = 1.0 - clamp(c, 0.0, 1.0), m2 = m * m;
+  return f0 + (1.0 - f0) * (m2 * m2 * m);
 }
 float ggx_d(float nh, float a) {
   float a2 = a * a, d = nh * nh * (a2 - 1.0) + 1.0;
   return a2 / (PI * d * d);
 }
-float smith_vis(float nl, float nv, float a) {  // G / (4 nl nv), height-correlated
-  float a2 = a * a;
-  float gv = nl * sqrt(nv * nv * (1.0 - a2) + a2), gl = nv * sqrt(nl * nl * (1.0 - a2) + a2);
-  return 0.5 / max(gv + gl, 1e-6);
-}
 // Irradiance of the area lights (each as a point at its centre with the emitter's cosine).
 void diffuse_lights(vec3 p, vec3 n, out vec3 irr) {
   irr = vec3(0.0);
-  for (int i = 0; i < u_nlights; ++i) {
+  for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_lpos[i] - p;
     float d2 = max(dot(l, l), 1e-8);
     l *= inversesqrt(d2);
@@ -83,24 +93,23 @@ void diffuse_lights(vec3 p, vec3 n, out vec3 irr) {
   }
 }
 // Direct light of the area lights (each as a point at its centre, highlight widened by its angular size):
-// irradiance for the diffuse part and the GGX specular radiance with Fresnel from f0 (or the dielectric index).
-void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, float ior, out vec3 irr, out vec3 spec) {
+// irradiance for the diffuse part, and GGX specular radiance with Schlick's Fresnel from f0 and Kelemen &
+// Szirmay-Kalos's visibility 1 / (4 (v.h)^2) in place of the Smith term.
+void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, out vec3 irr, out vec3 spec) {
   irr = vec3(0.0);
   spec = vec3(0.0);
-  float nv = max(dot(n, v), 1e-4);
-  for (int i = 0; i < u_nlights; ++i) {
+  for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_lpos[i] - p;
     float d2 = max(dot(l, l), 1e-8);
-    l *= inversesqrt(d2);
+    float inv_d = inversesqrt(d2);
+    l *= inv_d;
     float ce = max(dot(-l, u_lnrm[i]), 0.0), nl = max(dot(n, l), 0.0);
-    vec3 e = u_lpower[i] * ce * nl / d2;
+    vec3 e = u_lpower[i] * (ce * nl * inv_d * inv_d);
     irr += e;
-    float a = clamp(alpha + 0.5 * u_lsize[i] * inversesqrt(d2), 0.02, 1.0);
+    float a = clamp(alpha + 0.5 * u_lsize[i] * inv_d, 0.02, 1.0);
     vec3 h = normalize(l + v);
-    float vh = max(dot(v, h), 0.0);
-    float m = 1.0 - vh, m2 = m * m;
-    vec3 f = ior > 0.0 ? vec3(fresnel_dielectric(vh, ior)) : f0 + (1.0 - f0) * (m2 * m2 * m);
-    spec += e * f * ggx_d(max(dot(n, h), 0.0), a) * smith_vis(nl, nv, a);
+    float vh = max(dot(v, h), 0.05);
+    spec += e * schlick(vh, f0) * (ggx_d(max(dot(n, h), 0.0), a) * 0.25 / (vh * vh));
   }
 }
 )";
@@ -108,12 +117,14 @@ void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, float ior, out ve
 const char* kSurfaceFsMain = R"(
 in vec3 v_pos;
 in vec3 v_nrm;
+#if MATERIAL_TYPE == 3
+in vec2 v_refract;
+#endif
 out vec4 o_color;
 uniform vec3 u_color, u_color2, u_f0, u_absorb;
 uniform float u_checker, u_ior, u_alpha;
 uniform sampler2D u_back_depth;
 uniform sampler2D u_background;
-uniform mat4 u_viewproj_fs;
 uniform vec2 u_inv_size;
 uniform float u_near, u_far;
 const float DEPTH_RANGE = 0.9999;  // surfaces use [0, DEPTH_RANGE]; 1 is the sky's
@@ -126,40 +137,35 @@ void main() {
   vec3 v = normalize(u_eye - v_pos);
 #if MATERIAL_TYPE == 3
   // Front faces only reach here (back faces are culled): n faces the viewer.
-  float f = fresnel_dielectric(dot(n, v), u_ior);
+  vec3 f = schlick(dot(n, v), u_f0);
   vec3 irr, spec;
-  area_lights(v_pos, n, v, u_alpha, vec3(0.0), u_ior, irr, spec);
+  area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
   vec2 uv = gl_FragCoord.xy * u_inv_size;
   float thickness = clamp(eye_depth(texture(u_back_depth, uv).r) - eye_depth(gl_FragCoord.z), 0.0, 1e3);
   // Screen-space refraction: the background where the refracted ray leaves the volume, approximately.
-  vec3 rd = refract(-v, n, 1.0 / u_ior);
-  vec4 q = u_viewproj_fs * vec4(v_pos + rd * thickness, 1.0);
-  vec2 quv = clamp(0.5 * q.xy / max(q.w, 1e-6) + 0.5, vec2(0.0), vec2(1.0));
-  vec3 behind = texture(u_background, q.w > 0.0 ? quv : uv).rgb;
+  vec3 behind = texture(u_background, clamp(uv + v_refract, vec2(0.0), vec2(1.0))).rgb;
   o_color = vec4(f * sky(reflect(-v, n)) + spec + (1.0 - f) * exp(-u_absorb * thickness) * behind, 1.0);
 #else
   if (dot(n, v) < 0.0) n = -n;  // opaque surfaces are two-sided
   vec3 albedo = u_color;
-  if (u_checker > 0.0) {
-    // The checkerboard fades to its mean colour where a pixel covers many squares (no moire in the distance).
-    vec3 q = v_pos / u_checker;
-    vec3 c = floor(q);
-    albedo = mod(c.x + c.y + c.z, 2.0) > 0.5 ? u_color2 : u_color;
-    vec3 w = fwidth(q);
-    albedo = mix(albedo, 0.5 * (u_color + u_color2), smoothstep(0.25, 1.0, max(w.x, max(w.y, w.z))));
-  }
+#if CHECKER
+  // The checkerboard fades to its mean colour where a pixel covers many squares (no moire in the distance).
+  vec3 q = v_pos / u_checker;
+  vec3 c = floor(q);
+  albedo = mod(c.x + c.y + c.z, 2.0) > 0.5 ? u_color2 : u_color;
+  vec3 w = fwidth(q);
+  albedo = mix(albedo, 0.5 * (u_color + u_color2), smoothstep(0.25, 1.0, max(w.x, max(w.y, w.z))));
+#endif
   vec3 irr, spec;
   vec3 r = reflect(-v, n);
 #if MATERIAL_TYPE == 2
-  area_lights(v_pos, n, v, u_alpha, u_f0, 0.0, irr, spec);
-  float m = 1.0 - max(dot(n, v), 0.0), m2 = m * m;
-  vec3 f = u_f0 + (1.0 - u_f0) * (m2 * m2 * m);
+  area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
+  vec3 f = schlick(dot(n, v), u_f0);
   o_color = vec4(spec + f * mix(sky(r), sky_mean(n), u_alpha), 1.0);
 #elif MATERIAL_TYPE == 1
-  area_lights(v_pos, n, v, u_alpha, vec3(0.0), u_ior, irr, spec);
-  float f = fresnel_dielectric(max(dot(n, v), 0.0), u_ior);
-  float f0 = (u_ior - 1.0) / (u_ior + 1.0);
-  vec3 diffuse = albedo * (1.0 - f0 * f0) * (irr / PI + sky_mean(n));
+  area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
+  vec3 f = schlick(dot(n, v), u_f0);
+  vec3 diffuse = albedo * (1.0 - u_f0) * (irr / PI + sky_mean(n));
   o_color = vec4(diffuse + spec + f * mix(sky(r), sky_mean(n), sqrt(u_alpha)), 1.0);
 #else
   diffuse_lights(v_pos, n, irr);
@@ -169,25 +175,22 @@ void main() {
 }
 )";
 
-const char* kSkyVs = R"(#version 330 core
-out vec2 v_ndc;
+const char* kSkyVs = R"(
+uniform mat4 u_inv_viewproj;
+out vec4 v_far;  // homogeneous world point on the far plane: linear over the triangle, divided per fragment
 void main() {
   vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);
-  v_ndc = p;
+  v_far = u_inv_viewproj * vec4(p, 1.0, 1.0);
   gl_Position = vec4(p, 1.0, 1.0);  // at the far plane: depth 1
 }
 )";
-
 const char* kSkyFsMain = R"(
-in vec2 v_ndc;
+in vec4 v_far;
 out vec4 o_color;
-uniform mat4 u_inv_viewproj;
 void main() {
-  vec4 w = u_inv_viewproj * vec4(v_ndc, 1.0, 1.0);
-  o_color = vec4(sky(normalize(w.xyz / w.w - u_eye)), 1.0);
+  o_color = vec4(sky(normalize(v_far.xyz / v_far.w - u_eye)), 1.0);
 }
 )";
-
 const char* kDepthFs = R"(#version 330 core
 void main() {}
 )";
@@ -231,13 +234,22 @@ struct GpuMesh {
   int material = -1;
   float view_distance = 0.0f;  // of the bounding-box centre, for back-to-front order of transparent meshes
   bool floor = false;          // drawn with depth clamping: it reaches far beyond the depth range
+  float depth_guess = 0.0f;    // typical thickness for the preview's refraction offset (refraction_depth)
 };
 
+// Uploads a mesh with every triangle wound counter-clockwise as seen from the side its vertex normals point to,
+// so that back-face culling is right whatever winding the file had (the normals, not the winding, say where the
+// outside is, as in the path tracer).
 void upload(GpuMesh& g, const TriMesh& m) {
   std::vector<float> interleaved(m.positions.size() * 6);
   for (std::size_t i = 0; i < m.positions.size(); ++i) {
     std::memcpy(&interleaved[6 * i], m.positions[i].data(), 12);
     std::memcpy(&interleaved[6 * i + 3], m.normals[i].data(), 12);
+  }
+  std::vector<std::array<std::uint32_t, 3>> tris = m.triangles;
+  for (auto& t : tris) {
+    const Eigen::Vector3f fn = (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+    if (fn.dot(m.normals[t[0]] + m.normals[t[1]] + m.normals[t[2]]) < 0.0f) std::swap(t[1], t[2]);
   }
   glGenVertexArrays(1, &g.vao);
   glBindVertexArray(g.vao);
@@ -251,9 +263,8 @@ void upload(GpuMesh& g, const TriMesh& m) {
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(12));
   glGenBuffers(1, &g.ebo);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(m.triangles.size() * 12), m.triangles.data(),
-               GL_STATIC_DRAW);
-  g.count = static_cast<GLsizei>(m.triangles.size() * 3);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(tris.size() * 12), tris.data(), GL_STATIC_DRAW);
+  g.count = static_cast<GLsizei>(tris.size() * 3);
   glBindVertexArray(0);
 }
 
@@ -264,20 +275,70 @@ void release(GpuMesh& g) {
   g = GpuMesh{};
 }
 
+// The thickness the preview's refraction offset assumes for a liquid or glass mesh: its mean thickness 2V/A
+// (exact for a flat shell: a tank's wall thickness, not the width of the box it encloses), at most a quarter of
+// its bounding box's smallest side (a blob). Faces are oriented by their vertex normals, as in upload(). A mesh
+// that encloses no volume (open, or inside out) gets the quarter box.
+float refraction_depth(const TriMesh& m) {
+  const float quarter_box = 0.25f * m.bounds().sizes().minCoeff();
+  double volume = 0.0, area = 0.0;
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3d a = m.positions[t[0]].cast<double>(), b = m.positions[t[1]].cast<double>(),
+                          c = m.positions[t[2]].cast<double>();
+    const Eigen::Vector3d fn = (b - a).cross(c - a);
+    const double sign =
+        fn.dot((m.normals[t[0]] + m.normals[t[1]] + m.normals[t[2]]).cast<double>()) < 0.0 ? -1.0 : 1.0;
+    volume += sign * a.dot(b.cross(c)) / 6.0;
+    area += 0.5 * fn.norm();
+  }
+  if (!(volume > 0.0 && area > 0.0)) return quarter_box;
+  return std::min(quarter_box, static_cast<float>(2.0 * volume / area));
+}
+
 }  // namespace
 
 struct GlRenderer::Impl {
   OSMesaContext ctx = nullptr;
   std::vector<unsigned char> dummy;  // OSMesa's own (unused) colour buffer; we draw into framebuffer objects
-  // One program per material type: llvmpipe runs every branch of a shader under execution masks, so an
-  // uber-shader costs the sum of all material paths per fragment (ten times the plain draw here).
-  GLuint surface[4] = {0, 0, 0, 0}, sky = 0, depth_only = 0, empty_vao = 0;
+  // Shader variants by material type, checkerboard, sky and number of lights, compiled on first use: llvmpipe
+  // runs every branch of a shader under execution masks, uniform conditions included, so an uber-shader costs
+  // the sum of all its paths per fragment (five to ten times the plain draw here).
+  std::map<int, GLuint> surface;
+  GLuint sky = 0, depth_only = 0, empty_vao = 0;
   int fbo_w = 0, fbo_h = 0, fbo_samples = 0;
   GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;       // the scene (multisampled when samples > 1)
   GLuint out_fbo = 0, out_color = 0;                   // single-sample resolve target read back
   GLuint back_fbo = 0, back_depth = 0;                 // nearest back face or opaque surface, as a texture
   GLuint bg_fbo = 0, bg_color = 0;                     // what lies behind a transparent mesh, as a texture
   std::unique_ptr<EmbreeDevice> embree;                // for the camera-inside-geometry check
+  std::map<int, GLuint> skies;                         // sky programs by (sky on, number of lights)
+
+  static std::string defines(int type, bool checker, bool has_sky, int lights) {
+    return fmt::format("#define MATERIAL_TYPE {}\n#define CHECKER {}\n#define HAS_SKY {}\n#define NUM_LIGHTS {}\n",
+                       type, checker ? 1 : 0, has_sky ? 1 : 0, lights);
+  }
+
+  GLuint surface_program(const Material& m, const RenderConfig& cfg) {
+    const int lights = std::min<int>(kMaxGlLights, static_cast<int>(cfg.lights.size()));
+    const bool checker = m.checker_size > 0.0f && m.type != MaterialType::Dielectric && m.type != MaterialType::Conductor;
+    const int key = type_index(m) | (checker ? 4 : 0) | (cfg.sky.enabled ? 8 : 0) | (lights << 4);
+    auto it = surface.find(key);
+    if (it != surface.end()) return it->second;
+    const std::string head = "#version 330 core\n" + defines(type_index(m), checker, cfg.sky.enabled, lights);
+    const GLuint p = link(head + kSurfaceVsBody, head + kCommonFs + kSurfaceFsMain);
+    surface.emplace(key, p);
+    return p;
+  }
+
+  GLuint sky_program(const RenderConfig& cfg) {
+    const int key = cfg.sky.enabled ? 1 : 0;
+    auto it = skies.find(key);
+    if (it != skies.end()) return it->second;
+    const std::string head = "#version 330 core\n" + defines(0, false, cfg.sky.enabled, 0);
+    const GLuint p = link(head + kSkyVs, head + kCommonFs + kSkyFsMain);
+    skies.emplace(key, p);
+    return p;
+  }
 
   Impl() {
     const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
@@ -286,10 +347,6 @@ struct GlRenderer::Impl {
     if (!ctx) throw std::runtime_error("OSMesa: cannot create an OpenGL 3.3 core context");
     dummy.assign(16 * 16 * 4, 0);
     make_current();
-    const std::string header = "#version 330 core\n";
-    for (int t = 0; t < 4; ++t)
-      surface[t] = link(kSurfaceVs, header + "#define MATERIAL_TYPE " + std::to_string(t) + "\n" + kCommonFs + kSurfaceFsMain);
-    sky = link(kSkyVs, header + kCommonFs + kSkyFsMain);
     depth_only = link(kSurfaceVs, kDepthFs);
     glGenVertexArrays(1, &empty_vao);
   }
@@ -298,8 +355,8 @@ struct GlRenderer::Impl {
     if (!ctx) return;
     make_current();
     free_targets();
-    for (GLuint p : surface) glDeleteProgram(p);
-    glDeleteProgram(sky);
+    for (const auto& [key, p] : surface) glDeleteProgram(p);
+    for (const auto& [key, p] : skies) glDeleteProgram(p);
     glDeleteProgram(depth_only);
     glDeleteVertexArrays(1, &empty_vao);
     OSMesaDestroyContext(ctx);
@@ -365,8 +422,8 @@ struct GlRenderer::Impl {
     glGenTextures(1, &bg_color);
     glBindTexture(GL_TEXTURE_2D, bg_color);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_SRGB8_ALPHA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     glGenFramebuffers(1, &bg_fbo);
@@ -389,12 +446,10 @@ struct GlRenderer::Impl {
   void set_frame_uniforms(GLuint prog, const RenderConfig& cfg) {
     glUseProgram(prog);
     glUniform3fv(glGetUniformLocation(prog, "u_eye"), 1, cfg.camera.position.data());
-    glUniform1i(glGetUniformLocation(prog, "u_sky"), cfg.sky.enabled ? 1 : 0);
     glUniform3fv(glGetUniformLocation(prog, "u_zenith"), 1, cfg.sky.zenith.data());
     glUniform3fv(glGetUniformLocation(prog, "u_horizon"), 1, cfg.sky.horizon.data());
     glUniform3fv(glGetUniformLocation(prog, "u_ground"), 1, cfg.sky.ground.data());
     const int n = std::min<int>(kMaxGlLights, static_cast<int>(cfg.lights.size()));
-    glUniform1i(glGetUniformLocation(prog, "u_nlights"), n);
     for (int i = 0; i < n; ++i) {
       const AreaLight& l = cfg.lights[i];
       const Rgb power = l.radiance * l.area();
@@ -417,13 +472,17 @@ struct GlRenderer::Impl {
   }
 
   // Binds the material's program and sets its uniforms.
-  GLuint use_material(const Material& m) {
-    const GLuint p = surface[type_index(m)];
+  GLuint use_material(const Material& m, const RenderConfig& cfg, const Eigen::Matrix4f& vp) {
+    const GLuint p = surface_program(m, cfg);
     glUseProgram(p);
+    set_frame_uniforms(p, cfg);
+    glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
     glUniform3fv(glGetUniformLocation(p, "u_color"), 1, m.color.data());
     glUniform3fv(glGetUniformLocation(p, "u_color2"), 1, m.checker_color.data());
     glUniform1f(glGetUniformLocation(p, "u_checker"), m.checker_size);
-    const Rgb f0 = m.preview_color();
+    // Normal-incidence reflectance: the complex-IOR value for metals, ((n - 1) / (n + 1))^2 for dielectric coats.
+    const float r0 = (m.ior - 1.0f) / (m.ior + 1.0f);
+    const Rgb f0 = m.type == MaterialType::Conductor ? m.preview_color() : Rgb::Constant(r0 * r0);
     glUniform3fv(glGetUniformLocation(p, "u_f0"), 1, f0.data());
     glUniform3fv(glGetUniformLocation(p, "u_absorb"), 1, m.absorption.data());
     glUniform1f(glGetUniformLocation(p, "u_ior"), m.ior);
@@ -449,30 +508,33 @@ struct GlRenderer::Impl {
     // Surfaces keep depth 1 free for the sky (DEPTH_RANGE in the shader).
     glDepthRange(0.0, 0.9999);
     glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
-    for (GLuint p : surface) {
-      set_frame_uniforms(p, cfg);
-      glUniformMatrix4fv(glGetUniformLocation(p, "u_viewproj"), 1, GL_FALSE, vp.data());
-    }
-    std::vector<const GpuMesh*> transparent;
-    for (const GpuMesh& g : meshes) {
-      const Material& m = cfg.materials[g.material];
-      if (m.transmissive()) {
-        transparent.push_back(&g);
-        continue;
+    std::vector<const GpuMesh*> transparent, opaque;
+    for (const GpuMesh& g : meshes) (cfg.materials[g.material].transmissive() ? transparent : opaque).push_back(&g);
+    // Opaque meshes are closed surfaces seen from outside (a camera inside one is an error): their back faces are
+    // culled, which halves what llvmpipe rasterises and shades. The floor is a single quad, drawn two-sided.
+    glDepthFunc(GL_LESS);
+    glCullFace(GL_BACK);
+    glFrontFace(GL_CCW);
+    for (const GpuMesh* g : opaque) {
+      use_material(cfg.materials[g->material], cfg, vp);
+      if (g->floor) {
+        glDisable(GL_CULL_FACE);
+        glEnable(GL_DEPTH_CLAMP);
+      } else {
+        glEnable(GL_CULL_FACE);
       }
-      use_material(m);
-      if (g.floor) glEnable(GL_DEPTH_CLAMP);
-      glBindVertexArray(g.vao);
-      glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
-      if (g.floor) glDisable(GL_DEPTH_CLAMP);
+      glBindVertexArray(g->vao);
+      glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
+      if (g->floor) glDisable(GL_DEPTH_CLAMP);
     }
+    glDisable(GL_CULL_FACE);
 
     // The sky: a full-screen triangle at the far plane, shaded only where the depth buffer is still clear.
     glDepthFunc(GL_LEQUAL);
     glDepthMask(GL_FALSE);
     glDepthRange(0.0, 1.0);
+    const GLuint sky = sky_program(cfg);
     set_frame_uniforms(sky, cfg);
     glUniformMatrix4fv(glGetUniformLocation(sky, "u_inv_viewproj"), 1, GL_FALSE, inv_vp.data());
     glBindVertexArray(empty_vao);
@@ -487,20 +549,12 @@ struct GlRenderer::Impl {
       std::sort(transparent.begin(), transparent.end(),
                 [](const GpuMesh* a, const GpuMesh* b) { return a->view_distance > b->view_distance; });
       glEnable(GL_CULL_FACE);
-      glUseProgram(depth_only);
-      glUniformMatrix4fv(glGetUniformLocation(depth_only, "u_viewproj"), 1, GL_FALSE, vp.data());
-      const GLuint glass = surface[3];
-      glUseProgram(glass);
       glActiveTexture(GL_TEXTURE0);
       glBindTexture(GL_TEXTURE_2D, back_depth);
       glActiveTexture(GL_TEXTURE1);
       glBindTexture(GL_TEXTURE_2D, bg_color);
-      glUniform1i(glGetUniformLocation(glass, "u_back_depth"), 0);
-      glUniform1i(glGetUniformLocation(glass, "u_background"), 1);
-      glUniformMatrix4fv(glGetUniformLocation(glass, "u_viewproj_fs"), 1, GL_FALSE, vp.data());
-      glUniform2f(glGetUniformLocation(glass, "u_inv_size"), 1.0f / static_cast<float>(w), 1.0f / static_cast<float>(h));
-      glUniform1f(glGetUniformLocation(glass, "u_near"), near_plane);
-      glUniform1f(glGetUniformLocation(glass, "u_far"), far_plane);
+      glUseProgram(depth_only);
+      glUniformMatrix4fv(glGetUniformLocation(depth_only, "u_viewproj"), 1, GL_FALSE, vp.data());
       for (const GpuMesh* g : transparent) {
         glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, bg_fbo);
@@ -517,7 +571,13 @@ struct GlRenderer::Impl {
         glBindFramebuffer(GL_FRAMEBUFFER, ms_fbo);
         glDepthMask(GL_FALSE);
         glCullFace(GL_BACK);
-        use_material(cfg.materials[g->material]);
+        const GLuint glass = use_material(cfg.materials[g->material], cfg, vp);
+        glUniform1i(glGetUniformLocation(glass, "u_back_depth"), 0);
+        glUniform1i(glGetUniformLocation(glass, "u_background"), 1);
+        glUniform1f(glGetUniformLocation(glass, "u_depth_guess"), g->depth_guess);
+        glUniform2f(glGetUniformLocation(glass, "u_inv_size"), 1.0f / static_cast<float>(w), 1.0f / static_cast<float>(h));
+        glUniform1f(glGetUniformLocation(glass, "u_near"), near_plane);
+        glUniform1f(glGetUniformLocation(glass, "u_far"), far_plane);
         glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
       }
       glActiveTexture(GL_TEXTURE0);
@@ -525,23 +585,17 @@ struct GlRenderer::Impl {
       glDepthMask(GL_TRUE);
     }
 
-    // 4. Resolve and read back (OpenGL rows run bottom-up).
+    // 4. Resolve, turned upside down on the way (OpenGL rows run bottom-up, images top-down), and read back.
     glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, out_fbo);
-    glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBlitFramebuffer(0, 0, w, h, 0, h, w, 0, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, out_fbo);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
-    glBindVertexArray(0);
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());    glBindVertexArray(0);
     if (const GLenum err = glGetError(); err != GL_NO_ERROR)
       throw std::runtime_error(fmt::format("OpenGL error 0x{:x} while drawing", err));
-    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        for (int c = 0; c < 3; ++c)
-          rgb[(static_cast<std::size_t>(y) * w + x) * 3 + c] = rgba[(static_cast<std::size_t>(h - 1 - y) * w + x) * 4 + c];
     return rgb;
   }
 };
@@ -581,6 +635,7 @@ Image GlRenderer::render_repeated(const RenderConfig& cfg, const FrameScene& sce
     g.material = sm.material;
     const Eigen::AlignedBox3f b = sm.mesh.bounds();
     g.view_distance = (b.center() - cfg.camera.position).norm();
+    g.depth_guess = refraction_depth(sm.mesh);
     box.extend(b);
     meshes.push_back(g);
   }
