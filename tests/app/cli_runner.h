@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
@@ -34,5 +35,25 @@ inline RunResult run_mpsfx(const std::string& args, const std::filesystem::path&
   std::filesystem::remove(err);
   return r;
 }
+
+// A fresh directory under the system temp dir, removed with everything in it when the object goes.
+class ScratchDir {
+public:
+  explicit ScratchDir(const std::string& prefix) {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / (prefix + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+private:
+  std::filesystem::path path_;
+};
 
 }  // namespace mpsfx::test

@@ -19,21 +19,9 @@ using mpsfx::test::run_mpsfx;
 
 namespace {
 
-class Scratch {
-public:
-  Scratch() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("mpsfx_cli_run_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
-private:
-  fs::path path_;
+// Each test's own temporary directory.
+struct Scratch : mpsfx::test::ScratchDir {
+  Scratch() : ScratchDir("mpsfx_cli_run_") {}
 };
 
 // 60 particles, frames at t = 0, 0.04, 0.08.

@@ -38,21 +38,9 @@ struct Case {
   std::string name() const { return "pipeline_" + renderer; }
 };
 
-class Scratch {
-public:
-  Scratch() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("mpsfx_golden_pipeline_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
-private:
-  fs::path path_;
+// Each test's own temporary directory.
+struct Scratch : mpsfx::test::ScratchDir {
+  Scratch() : ScratchDir("mpsfx_golden_pipeline_") {}
 };
 
 // A copy of the stored cache in dir/cache, surfaced into dir/mesh by `mpsfx surface` (the scene's defaults:
