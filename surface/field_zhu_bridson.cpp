@@ -5,7 +5,6 @@
 #include <limits>
 #include <unordered_map>
 
-#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
@@ -140,31 +139,6 @@ double zhu_bridson_at(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vect
   }
   if (w <= 0.0) return std::numeric_limits<double>::infinity();
   return (x - acc / w).norm() - r;
-}
-
-}  // namespace mpsfx::surface
-
-namespace mpsfx::surface {
-
-void field_subtract(FloatGrid& a, const FloatGrid& b) {
-  if (a.empty() || b.empty()) return;
-  openvdb::tree::LeafManager<FloatGrid::TreeType> leaves(a.tree());
-  leaves.foreach([&](LeafT& leaf, std::size_t) {
-    openvdb::tree::ValueAccessor<const FloatGrid::TreeType> acc(b.tree());  // background of b: outside b
-    for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(std::max(*it, -acc.getValue(it.getCoord())));
-  });
-}
-
-void field_clip_to_slab(FloatGrid& a, double half_depth) {
-  if (a.empty()) return;
-  const double dx = a.voxelSize()[0];
-  openvdb::tree::LeafManager<FloatGrid::TreeType> leaves(a.tree());
-  leaves.foreach([&](LeafT& leaf, std::size_t) {
-    for (auto it = leaf.beginValueOn(); it; ++it) {
-      const double z = it.getCoord().z() * dx;
-      it.setValue(std::max(*it, static_cast<float>(std::abs(z) - half_depth)));
-    }
-  });
 }
 
 }  // namespace mpsfx::surface

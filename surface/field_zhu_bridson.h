@@ -23,12 +23,3 @@ FloatGrid::Ptr sample_zhu_bridson(const std::vector<Eigen::Vector3f>& points, do
 double zhu_bridson_at(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& x, double r, double R);
 
 }  // namespace mpsfx::surface
-
-namespace mpsfx::surface {
-
-// CSG on sampled fields (same transform): a = max(a, -b), the part of a outside b.
-void field_subtract(FloatGrid& a, const FloatGrid& b);
-// a = max(a, |z| - half_depth): keeps the slab |z| <= half_depth.
-void field_clip_to_slab(FloatGrid& a, double half_depth);
-
-}  // namespace mpsfx::surface

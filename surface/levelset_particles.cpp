@@ -288,22 +288,6 @@ double zero_crossing_height(const FloatGrid& grid, double x, double z, double y0
   return std::nan("");
 }
 
-FloatGrid::Ptr csg_difference(const FloatGrid& a, const std::vector<const FloatGrid*>& others) {
-  FloatGrid::Ptr out = a.deepCopy();
-  FloatGrid::Ptr cut;
-  for (const FloatGrid* o : others) {
-    if (!o || o->empty()) continue;
-    if (!cut) {
-      cut = o->deepCopy();
-    } else {
-      FloatGrid::Ptr c = o->deepCopy();
-      openvdb::tools::csgUnion(*cut, *c);
-    }
-  }
-  if (cut && !out->empty()) openvdb::tools::csgDifference(*out, *cut);
-  return out;
-}
-
 void clip_to_slab(FloatGrid& grid, double half_depth) {
   if (grid.empty()) return;
   const double dx = grid.voxelSize()[0];

@@ -1,6 +1,6 @@
 #pragma once
 // The `levelset` method's grid stages: particles -> narrow-band signed distance (openvdb::tools::
-// ParticlesToLevelSet), smoothing (openvdb::tools::LevelSetFilter), offset, CSG. All OpenVDB tool templates of
+// ParticlesToLevelSet), smoothing (openvdb::tools::LevelSetFilter), offset, slab clip. All OpenVDB tool templates of
 // these stages are instantiated in levelset_particles.cpp only.
 #include <cstddef>
 #include <vector>
@@ -41,8 +41,6 @@ void dilate_level_set(FloatGrid& grid, double distance, Renormalization renorm =
 // The zero crossing of `grid` on the vertical line through (x, z), searched in [y0, y1] (m). NaN if none.
 double zero_crossing_height(const FloatGrid& grid, double x, double z, double y0, double y1);
 
-// a minus the union of `others` (level sets on the same transform); `a` is not modified.
-FloatGrid::Ptr csg_difference(const FloatGrid& a, const std::vector<const FloatGrid*>& others);
 // Clips a level set to the slab |z| <= half_depth (CSG intersection with a box covering the grid in x and y).
 void clip_to_slab(FloatGrid& grid, double half_depth);
 

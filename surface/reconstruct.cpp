@@ -7,11 +7,20 @@
 #include <tbb/parallel_for.h>
 
 #include "surface/field_zhu_bridson.h"
+#include "surface/grid_ops.h"
 #include "surface/levelset_particles.h"
 #include "surface/marching_cubes.h"
 #include "surface/vdb_mesh.h"
 
 namespace mpsfx::surface {
+
+namespace {
+// Gaps between two materials thinner than twice this (l0) are closed: each side takes its nearer half. A
+// reconstruction's surfaces sit within ~0.1 l0 of the particle cells' faces, so materials whose particles are
+// neighbours meet with a gap or overlap of that order; a real film of the surrounding medium between them is
+// at least a particle (l0) thick.
+constexpr double kInterfaceGap = 0.25;
+}  // namespace
 
 double filter_reach(const std::vector<FilterOp>& ops) {
   double reach = 0.0;
@@ -153,19 +162,16 @@ std::vector<MaterialSurface> Reconstructor::reconstruct(const std::vector<Materi
     MaterialSurface& m = out[i];
     m.name = mats[i].name;
     m.particles = mats[i].positions.size();
-    FloatGrid::Ptr g;
+    std::vector<const FloatGrid*> others;
+    for (std::size_t j = 0; j < mats.size(); ++j)
+      if (j != i) others.push_back(grids[j].get());
+    FloatGrid::Ptr g = grids[i]->deepCopy();
+    split_at_interfaces(*g, others, static_cast<float>(kInterfaceGap * l0_));
     if (s_.method == Method::LevelSet) {
-      std::vector<const FloatGrid*> others;
-      for (std::size_t j = 0; j < mats.size(); ++j)
-        if (j != i) others.push_back(grids[j].get());
-      g = csg_difference(*grids[i], others);
       if (dim_ == 2) clip_to_slab(*g, 0.5 * s_.slab_depth);
       m.mesh = level_set_to_mesh(*g, s_.levelset.adaptivity);
       m.level_set = g;
     } else {
-      g = grids[i]->deepCopy();
-      for (std::size_t j = 0; j < mats.size(); ++j)
-        if (j != i) field_subtract(*g, *grids[j]);
       if (dim_ == 2) field_clip_to_slab(*g, 0.5 * s_.slab_depth);
       m.mesh = marching_cubes(*g);
       m.level_set = mesh_to_level_set(m.mesh, dx_);

@@ -4,7 +4,8 @@
 //
 // Per material:  levelset: ParticlesToLevelSet (radius from l0) -> LevelSetFilter passes -> calibration offset
 //                mc:       Zhu & Bridson 2005 field on a sparse grid (calibrated particle radius)
-// then:          minus the other materials (CSG difference: a water mesh gets a cavity where air is)
+// then:          split where it meets other materials (grid_ops.h): a water mesh gets a cavity where the air
+//                is, and its wall is the bubble's surface
 //                2D only: clipped to the slab |z| <= depth/2 (the particles were extruded along z)
 //                mesh: volumeToMesh (levelset) or our Marching Cubes (mc); level set: the grid itself
 //                (levelset) or meshToLevelSet of the mesh (mc, whose field is not a distance)
@@ -66,7 +67,7 @@ public:
   double estimate_bytes(std::size_t count, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
 
 private:
-  FloatGrid::Ptr material_grid(const std::vector<Eigen::Vector3f>& pts) const;  // before CSG and slab
+  FloatGrid::Ptr material_grid(const std::vector<Eigen::Vector3f>& pts) const;  // before interfaces and slab
   void calibrate();
 
   SurfaceSettings s_;

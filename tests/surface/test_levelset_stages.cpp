@@ -7,6 +7,7 @@
 
 #include <openvdb/tools/Interpolation.h>
 
+#include "surface/grid_ops.h"
 #include "surface/levelset_particles.h"
 #include "surface/mesh_measure.h"
 #include "surface/vdb_mesh.h"
@@ -113,18 +114,53 @@ TEST(LevelSetStages, OffsetsMoveTheSurfaceByTheirDistance) {
     }
 }
 
-TEST(LevelSetStages, CsgDifferenceLeavesACavity) {
+TEST(LevelSetStages, InterfaceSplitGivesOneSharedSurface) {
+  // Two overlapping spheres (radius 1, centres 1.9 apart, overlapping by less than the band as neighbouring
+  // materials do): each keeps the part nearer to it; the shared wall is the bisecting plane x = 0.95, meshed
+  // identically from both sides.
   const double dx = 0.05;
-  auto outer = rasterize_particles({Eigen::Vector3f::Zero()}, 1.0, dx);
-  auto inner = rasterize_particles({Eigen::Vector3f(0.1f, 0, 0)}, 0.5, dx);
-  auto shell = csg_difference(*outer, {inner.get()});
-  const TriangleMesh m = level_set_to_mesh(*shell, 0.0);
-  const TopologyReport t = check_topology(m);
-  EXPECT_TRUE(t.closed_manifold());
-  EXPECT_EQ(t.euler_characteristic, 4);  // two sphere-like shells
-  EXPECT_NEAR(enclosed_volume(m), sphere_volume(1.0) - sphere_volume(0.5), 0.01 * sphere_volume(1.0));
-  // The inputs are left alone.
-  EXPECT_NEAR(enclosed_volume(level_set_to_mesh(*outer, 0.0)), sphere_volume(1.0), 0.01 * sphere_volume(1.0));
+  auto a = rasterize_particles({Eigen::Vector3f::Zero()}, 1.0, dx);
+  auto b = rasterize_particles({Eigen::Vector3f(1.9f, 0, 0)}, 1.0, dx);
+  auto pa = a->deepCopy(), pb = b->deepCopy();
+  split_at_interfaces(*pa, {b.get()}, 0.0f);
+  split_at_interfaces(*pb, {a.get()}, 0.0f);
+  const TriangleMesh ma = level_set_to_mesh(*pa, 0.0), mb = level_set_to_mesh(*pb, 0.0);
+  EXPECT_TRUE(check_topology(ma).closed_manifold());
+  EXPECT_TRUE(check_topology(mb).closed_manifold());
+  // Each is a sphere cut at x = 0.95: cap height 1.95 from the far pole.
+  const double h = 1.95, cap = M_PI * h * h * (3 * 1.0 - h) / 3.0;
+  EXPECT_NEAR(enclosed_volume(ma) / cap, 1.0, 0.02);
+  EXPECT_NEAR(enclosed_volume(mb) / cap, 1.0, 0.02);
+  EXPECT_NEAR(bounding_box(ma).max.x(), 0.95, 0.1 * dx);
+  EXPECT_NEAR(bounding_box(mb).min.x(), 0.95, 0.1 * dx);
+  // The wall, away from its rim (where it meets the spheres), is one surface: a's wall vertices lie on b's mesh.
+  double worst = 0.0;
+  std::size_t checked = 0;
+  for (const auto& p : ma.positions) {
+    if (!(p.x() > 0.95 - 0.5 * dx && std::hypot(p.y(), p.z()) < 0.2)) continue;
+    double best = 1e9;
+    for (const auto& t : mb.triangles)
+      best = std::min(best, point_triangle_distance(p.cast<double>(), mb.positions[t[0]].cast<double>(),
+                                                    mb.positions[t[1]].cast<double>(), mb.positions[t[2]].cast<double>()));
+    worst = std::max(worst, best);
+    ++checked;
+  }
+  EXPECT_GT(checked, 20u);
+  EXPECT_LT(worst, 1e-3 * dx);
+  // A thin gap (0.1 between spheres 2.1 apart) is closed at the bisector where both are within `gap` (0.12);
+  // a thick one (0.4) is left alone.
+  for (double sep : {2.1, 2.4}) {
+    auto far = rasterize_particles({Eigen::Vector3f(float(sep), 0, 0)}, 1.0, dx);
+    auto pa2 = a->deepCopy();
+    split_at_interfaces(*pa2, {far.get()}, 0.12f);
+    const double expect = sep < 2.2 ? 0.5 * sep : 1.0;
+    EXPECT_NEAR(bounding_box(level_set_to_mesh(*pa2, 0.0)).max.x(), expect, 0.1 * dx) << sep;
+  }
+  // A sphere far from the other is untouched.
+  auto c = rasterize_particles({Eigen::Vector3f(5, 0, 0)}, 1.0, dx);
+  auto pc = a->deepCopy();
+  split_at_interfaces(*pc, {c.get()}, 0.1f);
+  EXPECT_EQ(level_set_to_mesh(*pc, 0.0).positions, level_set_to_mesh(*a, 0.0).positions);
 }
 
 TEST(LevelSetStages, SlabClipKeepsTheMiddleOfASphere) {

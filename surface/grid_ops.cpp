@@ -1,0 +1,48 @@
+#include "surface/grid_ops.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <openvdb/tree/LeafManager.h>
+
+namespace mpsfx::surface {
+
+using LeafT = FloatGrid::TreeType::LeafNodeType;
+
+void split_at_interfaces(FloatGrid& phi_m, const std::vector<const FloatGrid*>& originals, float gap) {
+  std::vector<const FloatGrid*> others;
+  for (const FloatGrid* o : originals)
+    if (o && !o->empty() && o != &phi_m) others.push_back(o);
+  if (phi_m.empty() || others.empty()) return;
+  openvdb::tree::LeafManager<FloatGrid::TreeType> leaves(phi_m.tree());
+  leaves.foreach([&](LeafT& leaf, std::size_t) {
+    std::vector<openvdb::tree::ValueAccessor<const FloatGrid::TreeType>> acc;
+    for (const FloatGrid* o : others) acc.emplace_back(o->tree());
+    for (auto it = leaf.beginValueOn(); it; ++it) {
+      const float m = *it;
+      float claim = m, split = -std::numeric_limits<float>::infinity();
+      for (auto& a : acc) {
+        const float j = a.getValue(it.getCoord());
+        claim = std::min(claim, std::max(m, j) - gap);  // inside m, or in a thin gap next to j
+        split = std::max(split, 0.5f * (m - j));        // nearer to m than to j
+      }
+      const float psi = std::max(claim, split);
+      it.setValue(psi);
+    }
+  });
+}
+
+void field_clip_to_slab(FloatGrid& a, double half_depth) {
+  if (a.empty()) return;
+  const double dx = a.voxelSize()[0];
+  openvdb::tree::LeafManager<FloatGrid::TreeType> leaves(a.tree());
+  leaves.foreach([&](LeafT& leaf, std::size_t) {
+    for (auto it = leaf.beginValueOn(); it; ++it) {
+      const double z = it.getCoord().z() * dx;
+      it.setValue(std::max(*it, static_cast<float>(std::abs(z) - half_depth)));
+    }
+  });
+}
+
+}  // namespace mpsfx::surface

@@ -1,0 +1,195 @@
+// Surface quality of both methods against analytic shapes: a ball (volume and area converge as the voxel
+// shrinks), a flat-topped block (no bumps), closed outward-facing meshes, temporal coherence, an air bubble
+// in water (a cavity at the interface), the 2D slab.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "surface/mesh_measure.h"
+#include "surface/reconstruct.h"
+
+using namespace mpsfx::surface;
+
+namespace {
+
+constexpr double l0 = 0.01;
+
+SurfaceSettings settings(Method m, double voxel) {
+  SurfaceSettings s;
+  s.method = m;
+  s.voxel = voxel;
+  return s;
+}
+const char* name(Method m) { return m == Method::LevelSet ? "levelset" : "mc"; }
+
+// A ball of particles in concentric shells l0 apart (radii (k + 1/2) l0), each shell covered evenly (Fibonacci
+// points at spacing ~l0): a smooth particle sphere whose surface, like a block's, lies l0/2 beyond the outer
+// layer. The analytic sphere therefore has radius n l0.
+std::vector<Eigen::Vector3f> shell_ball(int n, const Eigen::Vector3f& centre = Eigen::Vector3f::Zero()) {
+  std::vector<Eigen::Vector3f> p;
+  for (int k = 0; k < n; ++k) {
+    const double r = (k + 0.5) * l0;
+    const int m = std::max(1, static_cast<int>(std::lround(4 * M_PI * r * r / (l0 * l0))));
+    for (int i = 0; i < m; ++i) {
+      const double z = 1 - (2 * i + 1.0) / m, phi = i * M_PI * (3 - std::sqrt(5.0)) + k, s = std::sqrt(1 - z * z);
+      p.push_back(centre + Eigen::Vector3f(float(r * s * std::cos(phi)), float(r * s * std::sin(phi)), float(r * z)));
+    }
+  }
+  return p;
+}
+
+std::vector<Eigen::Vector3f> block(int nx, int ny, int nz) {
+  std::vector<Eigen::Vector3f> p;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) p.emplace_back((i + 0.5) * l0, (j + 0.5) * l0, (k + 0.5) * l0);
+  return p;
+}
+
+TriangleMesh surface_of(const Reconstructor& r, const std::vector<Eigen::Vector3f>& p) {
+  return r.reconstruct({{"water", p}})[0].mesh;
+}
+
+}  // namespace
+
+TEST(Reconstruct, BallVolumeAndAreaConvergeToTheSphere) {
+  const int n = 12;
+  const double R = n * l0, V = 4.0 / 3.0 * M_PI * R * R * R, A = 4.0 * M_PI * R * R;
+  const auto ball = shell_ball(n);
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    std::vector<double> ev, ea;
+    for (double voxel : {0.5, 1.0 / 3.0, 0.25}) {
+      const Reconstructor rec(settings(m, voxel), l0, 3);
+      const TriangleMesh mesh = surface_of(rec, ball);
+      ev.push_back(std::abs(enclosed_volume(mesh) / V - 1.0));
+      ea.push_back(std::abs(surface_area(mesh) / A - 1.0));
+      // Stated tolerances (measured: levelset 0.97/0.90/0.43 % volume, mc 1.26/1.06/0.98 %).
+      EXPECT_LT(ev.back(), 0.015) << name(m) << " voxel " << voxel;
+      EXPECT_LT(ea.back(), 0.010) << name(m) << " voxel " << voxel;
+      // Outward normals: every vertex normal points away from the centre.
+      std::size_t inward = 0;
+      for (std::size_t i = 0; i < mesh.positions.size(); ++i) inward += mesh.normals[i].dot(mesh.positions[i]) <= 0;
+      EXPECT_EQ(inward, 0u) << name(m);
+      EXPECT_TRUE(check_topology(mesh).closed_manifold()) << name(m) << " voxel " << voxel;
+      EXPECT_EQ(check_topology(mesh).euler_characteristic, 2) << name(m);
+    }
+    // The trend: each refinement brings volume and area closer to the sphere.
+    EXPECT_LT(ev[1], ev[0]) << name(m);
+    EXPECT_LT(ev[2], ev[1]) << name(m);
+    EXPECT_LT(ea[1], ea[0]) << name(m);
+    EXPECT_LT(ea[2], ea[1]) << name(m);
+  }
+}
+
+TEST(Reconstruct, FlatToppedBlockHasAFlatTopOnItsFace) {
+  const int nx = 24, ny = 10;
+  const double face = ny * l0;
+  const auto pts = block(nx, ny, nx);
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    const Reconstructor rec(settings(m, 0.5), l0, 3);
+    const TriangleMesh mesh = surface_of(rec, pts);
+    EXPECT_TRUE(check_topology(mesh).closed_manifold());
+    // The top, away from the rounded edges (4 l0 in from each side).
+    double lo = 1e9, hi = -1e9, sum = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+      const Eigen::Vector3f& p = mesh.positions[i];
+      if (p.y() < face - l0 || p.x() < 4 * l0 || p.x() > (nx - 4) * l0 || p.z() < 4 * l0 || p.z() > (nx - 4) * l0) continue;
+      lo = std::min(lo, double(p.y()));
+      hi = std::max(hi, double(p.y()));
+      sum += p.y();
+      ++count;
+      EXPECT_GT(mesh.normals[i].y(), 0.99f) << name(m);
+    }
+    ASSERT_GT(count, 500u);
+    // Stated: flat to 0.05 l0 (levelset; measured 0.028) and 0.02 l0 (mc; 0.005), on the face to 0.1 l0.
+    EXPECT_LT(hi - lo, (m == Method::LevelSet ? 0.05 : 0.02) * l0) << name(m);
+    EXPECT_NEAR(sum / count, face, 0.1 * l0) << name(m);
+  }
+}
+
+TEST(Reconstruct, SlowlyMovingBallStaysCoherentBetweenFrames) {
+  // Two frames 1/30 s apart of a ball moving at 0.3 l0 per frame... far less than a voxel.
+  const Eigen::Vector3f shift(0.03f * float(l0), 0.02f * float(l0), -0.01f * float(l0));
+  const auto a = shell_ball(8), b = shell_ball(8, shift);
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    const Reconstructor rec(settings(m, 0.5), l0, 3);
+    const TriangleMesh ma = surface_of(rec, a), mb = surface_of(rec, b);
+    // Stated: the meshes are no farther apart than the motion plus 0.1 l0 (no popping as the particles cross
+    // voxel boundaries); and moving frame 0's mesh by the motion leaves less than 0.1 l0.
+    EXPECT_LT(hausdorff_distance(ma, mb), shift.norm() + 0.1 * l0) << name(m);
+    TriangleMesh moved = ma;
+    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+    t.topRightCorner<3, 1>() = shift.cast<double>();
+    moved.transform(t);
+    EXPECT_LT(hausdorff_distance(moved, mb), 0.1 * l0) << name(m);
+  }
+}
+
+TEST(Reconstruct, AirBubbleLeavesACavityInTheWater) {
+  const int n = 20;
+  const Eigen::Vector3f c(10 * l0, 10 * l0, 10 * l0);
+  const double rb = 5 * l0;
+  MaterialParticles water{"water", {}}, air{"air", {}};
+  for (const auto& p : block(n, n, n)) ((p - c).norm() < rb ? air : water).positions.push_back(p);
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    const Reconstructor rec(settings(m, 0.5), l0, 3);
+    const auto out = rec.reconstruct({water, air});
+    ASSERT_EQ(out.size(), 2u);
+    const TriangleMesh& w = out[0].mesh;
+    const TriangleMesh& a = out[1].mesh;
+    const TopologyReport tw = check_topology(w);
+    EXPECT_TRUE(tw.closed_manifold()) << name(m);
+    EXPECT_EQ(tw.euler_characteristic, 4) << name(m) << ": outer shell plus the cavity";
+    EXPECT_TRUE(check_topology(a).closed_manifold()) << name(m);
+    // Volumes against the particles' own (one cell each). The bubble comes out 5-6.5% small (measured): both
+    // kernels pull a convex surface in and a concave one out, so the interface sits ~0.1 l0 inside the bubble
+    // (3 x 0.1 / 5 = 6% for a bubble of 5 l0). Stated: 8% for the bubble, 3% for the water.
+    const double cell = l0 * l0 * l0;
+    EXPECT_NEAR(enclosed_volume(a) / (air.positions.size() * cell), 1.0, 0.08) << name(m);
+    EXPECT_NEAR(enclosed_volume(w) / (water.positions.size() * cell), 1.0, 0.03) << name(m);
+    // The cavity's wall is the bubble's surface, met from the other side: the water's inner shell and the
+    // bubble's mesh coincide (same zero crossings of psi_water = -psi_air).
+    TriangleMesh cavity = w;
+    cavity.triangles.clear();
+    for (const auto& t : w.triangles)
+      if ((w.positions[t[0]] - c).norm() < rb + 2 * l0) cavity.triangles.push_back(t);
+    cavity.remove_unreferenced_and_degenerate();
+    ASSERT_GT(cavity.triangle_count(), 100u);
+    EXPECT_NEAR(enclosed_volume(cavity), -enclosed_volume(a), 1e-3 * enclosed_volume(a)) << name(m);
+    EXPECT_LT(hausdorff_distance(cavity, a), 0.05 * rec.voxel_size()) << name(m);
+  }
+}
+
+TEST(Reconstruct, TwoDimensionalCacheBecomesAClosedSlab) {
+  // A 2D rectangle 20 l0 x 8 l0 of particles, surfaced as a slab 6 l0 deep.
+  std::vector<Eigen::Vector3f> p;
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 8; ++j) p.emplace_back((i + 0.5) * l0, (j + 0.5) * l0, 0.0f);
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    SurfaceSettings s = settings(m, 0.5);
+    s.slab_depth = 6 * l0;
+    const Reconstructor rec(s, l0, 2);
+    const TriangleMesh mesh = rec.reconstruct({{"water", p}})[0].mesh;
+    EXPECT_TRUE(check_topology(mesh).closed_manifold()) << name(m);
+    const Box3 b = bounding_box(mesh);
+    // Depth: the slab faces, to a quarter voxel (the meshers bevel the edges by less).
+    EXPECT_NEAR(b.min.z(), -3 * l0, 0.25 * rec.voxel_size()) << name(m);
+    EXPECT_NEAR(b.max.z(), 3 * l0, 0.25 * rec.voxel_size()) << name(m);
+    // Cross-section: the rectangle's faces (l0/2 beyond the outer particles).
+    EXPECT_NEAR(b.min.x(), 0.0, 0.1 * l0) << name(m);
+    EXPECT_NEAR(b.max.x(), 20 * l0, 0.1 * l0) << name(m);
+    EXPECT_NEAR(b.min.y(), 0.0, 0.1 * l0) << name(m);
+    EXPECT_NEAR(b.max.y(), 8 * l0, 0.1 * l0) << name(m);
+    // Volume: cross-section area times depth, less the rounded edges (to 6%).
+    EXPECT_NEAR(enclosed_volume(mesh) / (20 * 8 * 6 * l0 * l0 * l0), 1.0, 0.06) << name(m);
+    // The mid-plane section is the 2D rectangle: vertices near z = 0 lie on its outline.
+    for (const auto& q : mesh.positions) {
+      if (std::abs(q.z()) > 0.5 * l0) continue;
+      const double dx = std::min(std::abs(double(q.x())), std::abs(q.x() - 20 * l0));
+      const double dy = std::min(std::abs(double(q.y())), std::abs(q.y() - 8 * l0));
+      EXPECT_LT(std::min(dx, dy), 0.6 * l0) << name(m);  // within the edge rounding of a side
+    }
+  }
+}
