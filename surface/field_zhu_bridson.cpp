@@ -8,6 +8,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include "surface/grid_ops.h"
+
 namespace mpsfx::surface {
 
 namespace {
@@ -35,6 +37,7 @@ FloatGrid::Ptr sample_zhu_bridson(const std::vector<Eigen::Vector3f>& pts, doubl
   grid->setTransform(voxel_transform(dx));
   grid->setGridClass(openvdb::GRID_LEVEL_SET);  // signed, negative inside; not a distance field far away
   if (pts.empty()) return grid;
+  check_index_range(pts, dx, R + kLeafDim * dx);
   const double inv_dx = 1.0 / dx, Rv = R * inv_dx, Rv2 = Rv * Rv, inv_Rv2 = 1.0 / Rv2;
 
   // Bucket the particles by the leaf holding their nearest voxel.

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <tbb/parallel_reduce.h>
 
 #include <openvdb/tree/LeafManager.h>
 
@@ -43,6 +47,26 @@ void field_clip_to_slab(FloatGrid& a, double half_depth) {
       it.setValue(std::max(*it, static_cast<float>(std::abs(z) - half_depth)));
     }
   });
+}
+
+void check_index_range(const std::vector<Eigen::Vector3f>& pts, double dx, double reach) {
+  // The first offending particle (smallest index), so the message does not depend on the threads.
+  const std::size_t none = pts.size();
+  const double limit = double(1 << 30) * dx - reach;
+  const std::size_t bad = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, pts.size(), 1 << 14), none,
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {
+        for (std::size_t i = r.begin(); i < r.end() && i < first; ++i)
+          if (!pts[i].allFinite() || !(pts[i].cast<double>().cwiseAbs().maxCoeff() < limit)) return i;
+        return first;
+      },
+      [](std::size_t a, std::size_t b) { return std::min(a, b); });
+  if (bad == none) return;
+  const Eigen::Vector3f& p = pts[bad];
+  if (!p.allFinite())
+    throw std::invalid_argument(fmt::format("particle {} has a non-finite position ({}, {}, {})", bad, p.x(), p.y(), p.z()));
+  throw std::invalid_argument(fmt::format("particle {} at ({}, {}, {}) m lies beyond the grid's index range at a voxel "
+                                          "of {:g} m (2^30 voxels from the origin)", bad, p.x(), p.y(), p.z(), dx));
 }
 
 }  // namespace mpsfx::surface

@@ -3,6 +3,8 @@
 // how materials meet, and the 2D slab's faces. Cheap (no OpenVDB tool templates).
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "surface/grid.h"
 
 namespace mpsfx::surface {
@@ -20,5 +22,10 @@ void split_at_interfaces(FloatGrid& phi_m, const std::vector<const FloatGrid*>& 
 // phi = max(phi, |z| - half_depth) on the active voxels: keeps the slab |z| <= half_depth. For fields whose
 // active region covers the slab faces (the mc field of extruded particles).
 void field_clip_to_slab(FloatGrid& phi, double half_depth);
+
+// Throws std::invalid_argument unless every position is finite and lies, with `reach` (m) around it, within
+// 2^30 voxels of size dx of the origin: OpenVDB indexes voxels with 32-bit coordinates, and converting an
+// out-of-range or NaN coordinate to int is undefined behaviour.
+void check_index_range(const std::vector<Eigen::Vector3f>& positions, double dx, double reach);
 
 }  // namespace mpsfx::surface

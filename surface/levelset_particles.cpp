@@ -7,7 +7,6 @@
 
 #include <fmt/format.h>
 #include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/Interpolation.h>
@@ -20,8 +19,9 @@
 #include <tbb/blocked_range.h>
 #include <tbb/combinable.h>
 #include <openvdb/tree/LeafManager.h>
-#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
+
+#include "surface/grid_ops.h"
 
 namespace mpsfx::surface {
 
@@ -133,6 +133,7 @@ FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, doub
     if (stats) *stats = st;
     return grid;
   }
+  check_index_range(pts, dx, radius + 8.0 * dx);  // the sphere, its band and the erosions below
   const double inv_dx = 1.0 / dx;
 
   // Buried voxels: inside, and so are all 26 neighbours, so no edge from them crosses the surface. Their value

@@ -1,6 +1,7 @@
 #include "surface/reconstruct.h"
 
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -38,14 +39,71 @@ double filter_reach(const std::vector<FilterOp>& ops) {
   return reach;
 }
 
-Reconstructor::Reconstructor(const SurfaceSettings& settings, double l0, int dimension)
+double support_margin(const SurfaceSettings& s, double l0) {
+  const double support = s.method == Method::LevelSet ? s.levelset.radius + filter_reach(s.levelset.filters)
+                                                      : s.mc.kernel_radius;
+  return (support + 2.0) * l0 + 2.0 * s.voxel * l0;
+}
+
+MemoryLimitError::MemoryLimitError(double needed, double allowed, const std::string& what)
+    : std::runtime_error(what), needed_(needed), allowed_(allowed) {}
+
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key, unit;
+  double kb = 0.0;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb * 1024.0;
+  return 0.0;
+}
+
+namespace {
+// 2D: the particles are copied to layers z = j l0, |j| <= J (see particles_3d).
+int extrusion_half_layers(const SurfaceSettings& s, double l0) {
+  return static_cast<int>(std::ceil((0.5 * s.slab_depth + support_margin(s, l0)) / l0));
+}
+
+// The calibration block: 2 half x (half + 2) x 2 half lattice cells, wide enough that its centre column does
+// not see the block's sides (the support of the method plus what the filters reach, on each side).
+struct CalibrationBlock {
+  int half, nx, ny;
+};
+CalibrationBlock calibration_block(const SurfaceSettings& s, double l0) {
+  const double support_l0 = support_margin(s, l0) / l0 - 2.0 * s.voxel;
+  const int half = static_cast<int>(std::ceil(support_l0)) + 1;
+  return {half, 2 * half, half + 2};
+}
+
+// Peak bytes per voxel of the volume a material's grids span, measured with bench_surface's 1M-particle column
+// (peak resident set / voxels of the estimate; docs/surface.md): levelset: the buried-voxel masks over the
+// volume and, briefly, float leaves over it before they collapse into tiles; mc: the field over the volume and
+// its support, the Marching Cubes vertex indices and masks, and the mesh.
+double bytes_per_voxel(Method m) { return m == Method::MarchingCubes ? 18.0 : 6.5; }
+}  // namespace
+
+double estimate_surface_bytes(const SurfaceSettings& s, double l0, int dimension, std::size_t count) {
+  if (count == 0) return 0.0;
+  const double dx = s.voxel * l0, reach = support_margin(s, l0);
+  double n = static_cast<double>(count);
+  if (dimension == 2) n *= 2.0 * extrusion_half_layers(s, l0) + 1.0;
+  const double side = std::cbrt(n) * l0 + 2.0 * reach;  // a cube of the particles' volume, grown by the reach
+  const double voxels = std::pow(side / dx, 3.0);
+  return voxels * bytes_per_voxel(s.method) + n * 64.0;  // plus particle copies and partitioning
+}
+
+Reconstructor::Reconstructor(const SurfaceSettings& settings, double l0, int dimension, double memory_limit_bytes)
     : s_(settings), l0_(l0), dx_(settings.voxel * l0), dim_(dimension) {
   if (!(l0 > 0)) throw std::invalid_argument("surface: l0 must be positive");
+  if (!(settings.voxel > 0)) throw std::invalid_argument("surface: the voxel size must be positive");
   if (dimension != 2 && dimension != 3) throw std::invalid_argument("surface: dimension must be 2 or 3");
+  limit_ = memory_limit_bytes > 0 ? memory_limit_bytes : 0.75 * available_memory_bytes();
+  margin_ = support_margin(s_, l0_);
+  const CalibrationBlock b = calibration_block(s_, l0_);
+  const double need = estimate_surface_bytes(s_, l0_, 3, std::size_t(b.nx) * b.ny * b.nx);
+  if (limit_ > 0 && need > limit_)
+    throw MemoryLimitError(need, limit_, fmt::format("a voxel of {:g} l0 needs about {:.3g} GB for the calibration "
+                                                     "block alone ({:.3g} GB allowed)", s_.voxel, need / 1e9, limit_ / 1e9));
   ensure_openvdb_initialized();
-  const double support = s_.method == Method::LevelSet ? s_.levelset.radius + filter_reach(s_.levelset.filters)
-                                                       : s_.mc.kernel_radius;
-  margin_ = (support + 2.0) * l0_ + 2.0 * dx_;
   calibrate();
 }
 
@@ -60,11 +118,7 @@ FloatGrid::Ptr Reconstructor::material_grid(const std::vector<Eigen::Vector3f>& 
 }
 
 void Reconstructor::calibrate() {
-  // A lattice block wide enough that its centre column does not see the block's sides: the support of the
-  // method plus what the filters reach, on each side.
-  const double support_l0 = (margin_ - 2.0 * dx_) / l0_;
-  const int half = static_cast<int>(std::ceil(support_l0)) + 1;
-  const int nx = 2 * half, ny = half + 2;
+  const auto [half, nx, ny] = calibration_block(s_, l0_);
   std::vector<Eigen::Vector3f> block;
   for (int i = 0; i < nx; ++i)
     for (int j = 0; j < ny; ++j)
@@ -126,7 +180,7 @@ std::vector<Eigen::Vector3f> Reconstructor::particles_3d(const std::vector<Eigen
   if (dim_ == 3) return pos;
   // Layers j l0 for |z| <= depth/2 + margin: the cross-section of the slab is then that of an infinitely
   // long extrusion, and both methods and their calibration treat the slab exactly like a 3D fluid.
-  const int J = static_cast<int>(std::ceil((0.5 * s_.slab_depth + margin_) / l0_));
+  const int J = extrusion_half_layers(s_, l0_);
   std::vector<Eigen::Vector3f> out(pos.size() * (2 * J + 1));
   tbb::parallel_for(std::size_t(0), pos.size(), [&](std::size_t i) {
     for (int j = -J; j <= J; ++j)
@@ -135,25 +189,16 @@ std::vector<Eigen::Vector3f> Reconstructor::particles_3d(const std::vector<Eigen
   return out;
 }
 
-double Reconstructor::estimate_bytes(std::size_t count, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
-  if (count == 0) return 0.0;
-  const double reach = margin_;
-  Eigen::Vector3d ext = (hi - lo).cwiseMax(0.0) + Eigen::Vector3d::Constant(2.0 * reach);
-  double n = static_cast<double>(count);
-  if (dim_ == 2) {
-    ext.z() = s_.slab_depth + 2.0 * reach;
-    n *= 2.0 * std::ceil((0.5 * s_.slab_depth + margin_) / l0_) + 1.0;
-  }
-  const double box_voxels = ext.x() / dx_ * ext.y() / dx_ * ext.z() / dx_;
-  const double ball = 4.0 / 3.0 * M_PI * std::pow(reach / dx_, 3.0);
-  const double voxels = std::min(box_voxels, n * ball);
-  // mc: float field + int64 vertex index + masks per voxel of the support; levelset: bit masks per voxel
-  // of the volume plus float leaves near the surface (bounded here by a quarter of the volume).
-  const double per_voxel = s_.method == Method::MarchingCubes ? 14.0 : 2.0;
-  return voxels * per_voxel + n * 64.0;  // plus particle copies and partitioning
-}
-
 std::vector<MaterialSurface> Reconstructor::reconstruct(const std::vector<MaterialParticles>& mats) const {
+  // Every material's grids coexist during the interface split.
+  double need = 0.0;
+  for (const auto& m : mats) {
+    need += estimate_surface_bytes(s_, l0_, dim_, m.positions.size());
+    check_index_range(m.positions, dx_, margin_);
+  }
+  if (limit_ > 0 && need > limit_)
+    throw MemoryLimitError(need, limit_, fmt::format("a voxel of {:g} l0 needs about {:.3g} GB for these particles "
+                                                     "({:.3g} GB allowed)", s_.voxel, need / 1e9, limit_ / 1e9));
   std::vector<FloatGrid::Ptr> grids(mats.size());
   for (std::size_t i = 0; i < mats.size(); ++i) grids[i] = material_grid(particles_3d(mats[i].positions));
 

@@ -14,6 +14,8 @@
 // (levelset) or particle radius (mc) is chosen so that block's top surface lies on its cell faces, l0/2 above
 // the top particle layer, as the cache's cell-centred fluid blocks are defined (a block's volume is exactly
 // its box). Without it, spheres of radius l0 would make every fluid about 0.35 l0 too thick.
+#include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -43,10 +45,34 @@ struct MaterialSurface {
   std::size_t particles = 0;    // in the cache (before 2D extrusion)
 };
 
+// Grids that would not fit in the memory allowed. Thrown before any grid is built, so it comes at once (a
+// voxel far too small for the fluid would otherwise fill memory for hours).
+class MemoryLimitError : public std::runtime_error {
+public:
+  MemoryLimitError(double needed_bytes, double allowed_bytes, const std::string& what);
+  double needed() const { return needed_; }
+  double allowed() const { return allowed_; }
+
+private:
+  double needed_, allowed_;
+};
+
+// Bytes of memory the system reports available (MemAvailable), or 0 if unknown.
+double available_memory_bytes();
+
+// Estimated peak memory (bytes) to surface one material of `count` particles (before the 2D extrusion) at these
+// settings. The sparse grids cover the fluid's volume (count l0^3, in 2D times the extruded layers) grown by what
+// the method reaches beyond the particles; the estimate takes the most compact shape of that volume, a cube, so
+// it is a lower bound of the fluid's real footprint up to the per-voxel costs (measured peaks: docs/surface.md).
+// Needs nothing but the settings: it is checked before the calibration and before every frame.
+double estimate_surface_bytes(const SurfaceSettings& settings, double l0, int dimension, std::size_t count);
+
 class Reconstructor {
 public:
-  // dimension 2 or 3; l0 the cache's particle spacing (m). Runs the calibration (a few ms to a second).
-  Reconstructor(const SurfaceSettings& settings, double l0, int dimension);
+  // dimension 2 or 3; l0 the cache's particle spacing (m). Runs the calibration (a few ms to a second) after
+  // checking that its grids fit in memory_limit_bytes (0: 75% of the memory available now); the same limit
+  // applies to every reconstruct(). Throws MemoryLimitError before building any grid that would not fit.
+  Reconstructor(const SurfaceSettings& settings, double l0, int dimension, double memory_limit_bytes = 0.0);
 
   const SurfaceSettings& settings() const { return s_; }
   const Calibration& calibration() const { return cal_; }
@@ -55,28 +81,32 @@ public:
   int dimension() const { return dim_; }
   double slab_margin() const { return margin_; }  // m the 2D extrusion reaches beyond each slab face
 
+  double memory_limit() const { return limit_; }  // bytes
+
   // Surfaces every material (in the given order). Materials without particles give an empty mesh and level
-  // set. Throws std::invalid_argument for settings the grid cannot honour (e.g. radius < 1.5 voxels).
+  // set. Throws std::invalid_argument for settings the grid cannot honour (e.g. radius < 1.5 voxels) and for
+  // positions the grid cannot index (non-finite, or beyond 2^30 voxels from the origin), MemoryLimitError
+  // (before any grid work) when the materials' grids together would exceed the memory limit.
   std::vector<MaterialSurface> reconstruct(const std::vector<MaterialParticles>& materials) const;
 
   // The 3D particles a material is surfaced from: the positions themselves in 3D; in 2D, copies at z = j l0
   // for |z| <= depth/2 + slab_margin().
   std::vector<Eigen::Vector3f> particles_3d(const std::vector<Eigen::Vector3f>& positions) const;
 
-  // Estimated peak memory (bytes) to surface `count` particles spanning the box lo..hi (m, before extrusion).
-  double estimate_bytes(std::size_t count, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
-
 private:
   FloatGrid::Ptr material_grid(const std::vector<Eigen::Vector3f>& pts) const;  // before interfaces and slab
   void calibrate();
 
   SurfaceSettings s_;
-  double l0_, dx_, margin_ = 0.0;
+  double l0_, dx_, margin_ = 0.0, limit_ = 0.0;
   int dim_;
   Calibration cal_;
 };
 
 // How far (l0) the filters can move information: sizes the calibration block and the 2D extrusion.
 double filter_reach(const std::vector<FilterOp>& ops);
+// How far (m) a material's grids reach beyond its particles: the method's support, the filters' reach and two
+// voxels; the calibration block's half-width and the 2D extrusion's margin beyond the slab faces.
+double support_margin(const SurfaceSettings& settings, double l0);
 
 }  // namespace mpsfx::surface

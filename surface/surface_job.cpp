@@ -6,7 +6,7 @@
 #include <cctype>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
+#include <exception>
 #include <map>
 #include <mutex>
 #include <set>
@@ -52,16 +52,6 @@ fs::path solid_path(const fs::path& dir, const std::string& solid, int frame) {
   return dir / "mesh" / fmt::format("solid_{}_{:04d}.ply", file_safe(solid), frame);
 }
 
-double available_memory_bytes() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  double kb = 0.0;
-  std::string unit;
-  while (in >> key >> kb >> unit)
-    if (key == "MemAvailable:") return kb * 1024.0;
-  return 0.0;
-}
-
 SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<FrameRecord>& frames,
                                  const SurfaceJobOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -78,7 +68,6 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
     if (!(*opt.voxel > 0 && *opt.voxel <= 4)) throw InputError("--voxel", fmt::format("{}", *opt.voxel), "must be in (0, 4] (a fraction of l0)");
     settings.voxel = *opt.voxel;
   }
-  const Reconstructor rec(settings, manifest.l0, manifest.dimension);
 
   // Which materials are surfaced; solids from the scene.
   std::vector<std::size_t> surfaced;
@@ -88,19 +77,45 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
   std::vector<TriangleMesh> solid_meshes;
   for (const auto& s : solids) solid_meshes.push_back(solid_mesh(s, settings.solid_thickness));
 
-  ensure_writable_dir(opt.dir / "mesh");
-  ensure_writable_dir(opt.dir / "levelset");
-
+  // Memory, before any grid is built (the calibration included): the largest selected frame, from the
+  // manifest's counts, must fit; then as many frames run at once as fit, up to the threads TBB may use.
   const double limit = opt.memory_limit_bytes > 0 ? opt.memory_limit_bytes : 0.75 * available_memory_bytes();
-  // Frames in flight: a dense fluid occupies about (l0/dx)^3 voxels per particle; 16 bytes per voxel covers
-  // either method's grids. Bounded by the threads TBB may use.
-  std::size_t biggest = 0;
-  for (const auto& r : frames) biggest = std::max(biggest, r.total);
-  double per_frame = 16.0 * double(biggest) * std::pow(1.0 / settings.voxel, 3.0);
-  if (manifest.dimension == 2) per_frame *= 2.0 * std::ceil((0.5 * settings.slab_depth + rec.slab_margin()) / manifest.l0) + 1.0;
+  const auto frame_bytes = [&](const FrameRecord& r) {
+    double bytes = 0.0;
+    for (std::size_t m : surfaced)
+      if (m < r.per_material.size())
+        bytes += estimate_surface_bytes(settings, manifest.l0, manifest.dimension, r.per_material[m]);
+    return bytes;
+  };
+  const FrameRecord* biggest = nullptr;
+  double per_frame = 0.0;
+  for (const auto& r : frames)
+    if (const double b = frame_bytes(r); !biggest || b > per_frame) {
+      biggest = &r;
+      per_frame = b;
+    }
+  const auto too_big = [&](double need, double allowed) {
+    return fmt::format("a voxel of {:g} l0 needs about {:.3g} GB ({:.3g} GB allowed); use a larger --voxel or "
+                       "--max-memory", settings.voxel, need / 1e9, allowed / 1e9);
+  };
+  if (biggest && limit > 0 && per_frame > limit)
+    throw InputError((cache_dir(opt.dir) / biggest->file).string(), fmt::format("frame {}", biggest->index),
+                     too_big(per_frame, limit));
   const std::size_t threads = static_cast<std::size_t>(tbb::this_task_arena::max_concurrency());
   std::size_t in_flight = limit > 0 ? static_cast<std::size_t>(std::max(1.0, std::floor(limit / std::max(per_frame, 1.0)))) : 1;
   in_flight = std::clamp<std::size_t>(in_flight, 1, std::max<std::size_t>(1, std::min(threads, frames.size())));
+
+  // Each frame in flight gets its share of the limit; the calibration runs alone, before them.
+  const Reconstructor rec = [&] {
+    try {
+      return Reconstructor(settings, manifest.l0, manifest.dimension, limit > 0 ? limit / double(in_flight) : 0.0);
+    } catch (const MemoryLimitError& e) {
+      throw InputError(manifest_file.string(), "surface", std::string(e.what()) + "; use a larger --voxel");
+    }
+  }();
+
+  ensure_writable_dir(opt.dir / "mesh");
+  ensure_writable_dir(opt.dir / "levelset");
 
   SurfaceJobReport report;
   report.settings = settings;
@@ -140,27 +155,13 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
         throw InputError(file.string(), where, fmt::format("particle {} has material {}, but the manifest lists {} materials", i, m, manifest.materials.size()));
       if (slot[m] >= 0) mats[slot[m]].positions.push_back(f.position[i]);
     }
-    // Memory: all materials' grids of the frame coexist during the CSG step.
-    double bytes = 0.0;
-    for (const auto& mp : mats) {
-      if (mp.positions.empty()) continue;
-      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-      for (const auto& p : mp.positions) {
-        lo = lo.cwiseMin(p.cast<double>());
-        hi = hi.cwiseMax(p.cast<double>());
-      }
-      bytes += rec.estimate_bytes(mp.positions.size(), lo, hi);
-    }
-    if (limit > 0 && bytes * double(in_flight) > limit)
-      throw InputError(file.string(), where,
-                       fmt::format("a voxel of {} l0 needs about {:.1f} GB for this frame ({:.1f} GB allowed for {} frame(s) "
-                                   "in flight); use a larger --voxel", settings.voxel, bytes / 1e9, limit / 1e9, in_flight));
-
     std::vector<MaterialSurface> surfaces;
     try {
       surfaces = rec.reconstruct(mats);
     } catch (const std::invalid_argument& e) {
       throw InputError(file.string(), where, e.what());
+    } catch (const MemoryLimitError& e) {  // the file holds more particles than the manifest says
+      throw InputError(file.string(), where, too_big(e.needed(), e.allowed()));
     } catch (const std::bad_alloc&) {
       throw InputError(file.string(), where, fmt::format("out of memory at a voxel of {} l0; use a larger --voxel", settings.voxel));
     }
@@ -202,15 +203,36 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
     progress.milestone(double(++done), fmt::format("frame {} ({} triangles)", r.index, tris));
   };
 
+  // No exception may leave a pipeline stage: TBB would cancel the task group, and the cancellation reaches the
+  // parallel loops inside OpenVDB tools running on the other frames in flight (their group is nested in it),
+  // which are not written to survive it (a cancelled tools::dilateActiveValues crashed in stealNodes). So
+  // each frame's error is kept, no new frame starts after one, the frames in flight finish (their files are
+  // complete), and the error of the earliest failing frame is rethrown once the pipeline has drained.
+  std::exception_ptr error;
+  std::size_t error_at = frames.size();
+  std::atomic<bool> failed{false};
   std::size_t next = 0;
   tbb::parallel_pipeline(
       in_flight,
       tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
                                           [&](tbb::flow_control& fc) -> std::size_t {
-                                            if (next >= frames.size()) fc.stop();
+                                            if (next >= frames.size() || failed.load()) fc.stop();
                                             return next++;
                                           }) &
-          tbb::make_filter<std::size_t, void>(tbb::filter_mode::parallel, [&](std::size_t k) { process(frames[k]); }));
+          tbb::make_filter<std::size_t, void>(tbb::filter_mode::parallel, [&](std::size_t k) {
+            if (k >= frames.size()) return;
+            try {
+              process(frames[k]);
+            } catch (...) {
+              std::lock_guard<std::mutex> lock(mutex);
+              if (k < error_at) {
+                error_at = k;
+                error = std::current_exception();
+              }
+              failed = true;
+            }
+          }));
+  if (error) std::rethrow_exception(error);
 
   for (const auto& [name, n] : empty_count)
     if (n > 1) warn(fmt::format("material '{}' had no particles in {} frames", name, n));

@@ -40,7 +40,8 @@ struct SurfaceJobReport {
 
 // Surfaces `frames` (records of `manifest`). Throws InputError naming the frame's file and "frame N" for a
 // missing, truncated or foreign frame file, a frame that disagrees with the manifest, or a voxel size whose
-// grids would not fit in memory; std::invalid_argument for settings the method cannot honour. Frames finished
+// grids would not fit in memory (checked from the manifest's counts before any grid is built, the calibration's
+// included, and again from each frame's particles); std::invalid_argument for settings the method cannot honour. Frames finished
 // before an error keep their complete files; no file is ever partly written.
 SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<FrameRecord>& frames,
                                  const SurfaceJobOptions& options);
@@ -50,8 +51,5 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
 std::filesystem::path mesh_path(const std::filesystem::path& dir, const std::string& material, int frame);
 std::filesystem::path level_set_path(const std::filesystem::path& dir, const std::string& material, int frame);
 std::filesystem::path solid_path(const std::filesystem::path& dir, const std::string& solid, int frame);
-
-// Bytes of memory the system reports available (MemAvailable), or 0 if unknown.
-double available_memory_bytes();
 
 }  // namespace mpsfx::surface
