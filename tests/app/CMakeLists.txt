@@ -6,6 +6,9 @@ if(APP_TESTS)
   target_link_libraries(tests_app PRIVATE mpsfx_sim CLI11::CLI11 GTest::gtest_main)
   target_compile_definitions(tests_app PRIVATE MPSFX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                MPSFX_BINARY="$<TARGET_FILE:mpsfx>")
+  if(TARGET mpsfx_surface)
+    target_link_libraries(tests_app PRIVATE mpsfx_surface)  # reads back the meshes and level sets it writes
+  endif()
   add_dependencies(tests_app mpsfx)
   gtest_discover_tests(tests_app DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        PROPERTIES LABELS app TIMEOUT 1200)
