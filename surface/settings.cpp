@@ -26,23 +26,24 @@ std::string filter_name(FilterOp::Kind k) {
 }
 
 std::vector<FilterOp> LevelSetSettings::default_filters() {
-  // A morphological closing (dilate, erode) fills the dimples between neighbouring spheres; a short
-  // mean-curvature flow then removes what is left of the lattice's bumps. Chosen by the flatness/volume/time
-  // chart in docs/surface.md.
-  return {{FilterOp::Kind::Dilate, 0.5}, {FilterOp::Kind::MeanCurvature, 1.0 / 6.0}, {FilterOp::Kind::Erode, 0.5}};
+  // Spheres of 1.5 l0 already overlap enough to leave only shallow dimples between neighbours; one short
+  // mean-curvature flow removes them. A dilate/erode closing around it (the earlier default, with spheres of
+  // l0) bought nothing on the chart and cost two band rebuilds. Chosen with radius 1.5 and voxel 0.6 by the
+  // quality/time chart (docs/surface.md, `mpsfx study surface`).
+  return {{FilterOp::Kind::MeanCurvature, 1.0 / 6.0}};
 }
 
 SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
   SurfaceSettings s;
   const std::string m = p.choice("method", "levelset", {"levelset", "mc"});
   s.method = *parse_method(m);
-  s.voxel = p.number("voxel", 0.5, Range{0.0, 4.0, true, false});
+  s.voxel = p.number("voxel", 0.6, Range{0.0, 4.0, true, false});
   s.slab_depth = p.number("slab_depth", 20.0 * l0, Range::positive());
   s.solid_thickness = p.number("solid_thickness", 2.0 * l0, Range::positive());
   s.calibrate = p.boolean("calibrate", true);
 
   const Params ls = p.child_or_empty("levelset");
-  s.levelset.radius = ls.number("radius", 1.0, Range{0.87, 8.0, false, false});
+  s.levelset.radius = ls.number("radius", 1.5, Range{0.87, 8.0, false, false});
   s.levelset.adaptivity = ls.number("adaptivity", 0.0, Range::closed(0.0, 1.0));
   s.levelset.renormalization = ls.choice("renormalization", "first_order", {"first_order", "weno5"}) == "weno5"
                                    ? Renormalization::Weno5
@@ -75,7 +76,7 @@ SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
 
   const Params mc = p.child_or_empty("mc");
   mc.choice("kernel", "zhu_bridson2005", {"zhu_bridson2005"});
-  s.mc.kernel_radius = mc.number("kernel_radius", 2.0, Range{1.0, 6.0, false, false});
+  s.mc.kernel_radius = mc.number("kernel_radius", 1.5, Range{1.0, 6.0, false, false});
   mc.finish();
   p.finish();
   return s;

@@ -144,12 +144,12 @@ TEST_F(CliSurface, BothMethodsWriteMeshesLevelSetsAndSolids) {
       // Water plus air fill the 12 x 8 x 10 block, less its rounded edges.
       const double v = enclosed_volume(water.mesh) + enclosed_volume(air.mesh);
       EXPECT_NEAR(v / (12 * 8 * 10 * l0 * l0 * l0), 1.0, 0.05) << method << " frame " << k;
-      // Level sets: named after the material, class level set, voxel 0.5 l0 (the default).
+      // Level sets: named after the material, class level set, voxel 0.6 l0 (the default).
       for (const char* mat : {"water", "air"}) {
         const FloatGrid::Ptr g = read_level_set(dir / "levelset" / (name(mat) + ".vdb"));
         EXPECT_EQ(g->getName(), mat);
         EXPECT_EQ(g->getGridClass(), openvdb::GRID_LEVEL_SET);
-        EXPECT_NEAR(g->voxelSize()[0], 0.5 * l0, 1e-9);
+        EXPECT_NEAR(g->voxelSize()[0], 0.6 * l0, 1e-9);
         EXPECT_EQ(g->empty(), k == 2 && std::string(mat) == "air");
       }
       // The tank from its definition; the wall particles get no mesh.
@@ -247,8 +247,9 @@ TEST_F(CliSurface, SceneKeysAndFlagsAreChecked) {
   r = mpsfx("surface " + dir.string() + " --method blobs");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("--method"), std::string::npos) << r.err;
-  // The level-set rasterizer needs spheres of 1.5 voxels: radius l0 at a voxel of 0.8 l0 is 1.25.
-  r = mpsfx("surface " + dir.string() + " --method levelset --voxel 0.8 --frames 0");
+  // The level-set rasterizer needs spheres of 1.5 voxels: radius 1.5 l0 (the default) at a voxel of 1.2 l0
+  // is 1.25.
+  r = mpsfx("surface " + dir.string() + " --method levelset --voxel 1.2 --frames 0");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("1.5 voxels"), std::string::npos) << r.err;
 }

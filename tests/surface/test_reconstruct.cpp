@@ -7,6 +7,7 @@
 #include <map>
 
 #include "surface/mesh_measure.h"
+#include "surface/quality.h"
 #include "surface/reconstruct.h"
 
 using namespace mpsfx::surface;
@@ -15,7 +16,7 @@ namespace {
 
 constexpr double l0 = 0.01;
 
-SurfaceSettings settings(Method m, double voxel) {
+SurfaceSettings settings(Method m, double voxel = SurfaceSettings{}.voxel) {
   SurfaceSettings s;
   s.method = m;
   s.voxel = voxel;
@@ -23,29 +24,10 @@ SurfaceSettings settings(Method m, double voxel) {
 }
 const char* name(Method m) { return m == Method::LevelSet ? "levelset" : "mc"; }
 
-// A ball of particles in concentric shells l0 apart (radii (k + 1/2) l0), each shell covered evenly (Fibonacci
-// points at spacing ~l0): a smooth particle sphere whose surface, like a block's, lies l0/2 beyond the outer
-// layer. The analytic sphere therefore has radius n l0.
 std::vector<Eigen::Vector3f> shell_ball(int n, const Eigen::Vector3f& centre = Eigen::Vector3f::Zero()) {
-  std::vector<Eigen::Vector3f> p;
-  for (int k = 0; k < n; ++k) {
-    const double r = (k + 0.5) * l0;
-    const int m = std::max(1, static_cast<int>(std::lround(4 * M_PI * r * r / (l0 * l0))));
-    for (int i = 0; i < m; ++i) {
-      const double z = 1 - (2 * i + 1.0) / m, phi = i * M_PI * (3 - std::sqrt(5.0)) + k, s = std::sqrt(1 - z * z);
-      p.push_back(centre + Eigen::Vector3f(float(r * s * std::cos(phi)), float(r * s * std::sin(phi)), float(r * z)));
-    }
-  }
-  return p;
+  return mpsfx::surface::shell_ball(n, l0, centre);
 }
-
-std::vector<Eigen::Vector3f> block(int nx, int ny, int nz) {
-  std::vector<Eigen::Vector3f> p;
-  for (int i = 0; i < nx; ++i)
-    for (int j = 0; j < ny; ++j)
-      for (int k = 0; k < nz; ++k) p.emplace_back((i + 0.5) * l0, (j + 0.5) * l0, (k + 0.5) * l0);
-  return p;
-}
+std::vector<Eigen::Vector3f> block(int nx, int ny, int nz) { return lattice_block(nx, ny, nz, l0); }
 
 TriangleMesh surface_of(const Reconstructor& r, const std::vector<Eigen::Vector3f>& p) {
   return r.reconstruct({{"water", p}})[0].mesh;
@@ -64,7 +46,8 @@ TEST(Reconstruct, BallVolumeAndAreaConvergeToTheSphere) {
       const TriangleMesh mesh = surface_of(rec, ball);
       ev.push_back(std::abs(enclosed_volume(mesh) / V - 1.0));
       ea.push_back(std::abs(surface_area(mesh) / A - 1.0));
-      // Stated tolerances (measured: levelset 0.97/0.90/0.43 % volume, mc 1.26/1.06/0.98 %).
+      // Stated tolerances (measured at the defaults: volume levelset 0.58/0.48/0.13 %, mc 0.60/0.50/0.46 %;
+      // area levelset 0.36/0.30/0.05 %, mc 0.38/0.31/0.30 %).
       EXPECT_LT(ev.back(), 0.015) << name(m) << " voxel " << voxel;
       EXPECT_LT(ea.back(), 0.010) << name(m) << " voxel " << voxel;
       // Outward normals: every vertex normal points away from the centre.
@@ -87,7 +70,7 @@ TEST(Reconstruct, FlatToppedBlockHasAFlatTopOnItsFace) {
   const double face = ny * l0;
   const auto pts = block(nx, ny, nx);
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
-    const Reconstructor rec(settings(m, 0.5), l0, 3);
+    const Reconstructor rec(settings(m), l0, 3);
     const TriangleMesh mesh = surface_of(rec, pts);
     EXPECT_TRUE(check_topology(mesh).closed_manifold());
     // The top, away from the rounded edges (4 l0 in from each side).
@@ -103,9 +86,10 @@ TEST(Reconstruct, FlatToppedBlockHasAFlatTopOnItsFace) {
       EXPECT_GT(mesh.normals[i].y(), 0.99f) << name(m);
     }
     ASSERT_GT(count, 500u);
-    // Stated: flat to 0.05 l0 (levelset; measured 0.028) and 0.02 l0 (mc; 0.005), on the face to 0.1 l0.
+    // Stated: flat to 0.05 l0 (levelset; measured 0.034) and 0.02 l0 (mc; 0.010), on the face to 0.03 l0
+    // (measured -0.008 and -0.017 l0).
     EXPECT_LT(hi - lo, (m == Method::LevelSet ? 0.05 : 0.02) * l0) << name(m);
-    EXPECT_NEAR(sum / count, face, 0.1 * l0) << name(m);
+    EXPECT_NEAR(sum / count, face, 0.03 * l0) << name(m);
   }
 }
 
@@ -114,10 +98,11 @@ TEST(Reconstruct, SlowlyMovingBallStaysCoherentBetweenFrames) {
   const Eigen::Vector3f shift(0.03f * float(l0), 0.02f * float(l0), -0.01f * float(l0));
   const auto a = shell_ball(8), b = shell_ball(8, shift);
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
-    const Reconstructor rec(settings(m, 0.5), l0, 3);
+    const Reconstructor rec(settings(m), l0, 3);
     const TriangleMesh ma = surface_of(rec, a), mb = surface_of(rec, b);
     // Stated: the meshes are no farther apart than the motion plus 0.1 l0 (no popping as the particles cross
-    // voxel boundaries); and moving frame 0's mesh by the motion leaves less than 0.1 l0.
+    // voxel boundaries); and moving frame 0's mesh by the motion leaves less than 0.1 l0 (measured: 0.073 and
+    // 0.059 l0 levelset, 0.043 and 0.009 l0 mc, for a motion of 0.037 l0).
     EXPECT_LT(hausdorff_distance(ma, mb), shift.norm() + 0.1 * l0) << name(m);
     TriangleMesh moved = ma;
     Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
@@ -134,7 +119,7 @@ TEST(Reconstruct, AirBubbleLeavesACavityInTheWater) {
   MaterialParticles water{"water", {}}, air{"air", {}};
   for (const auto& p : block(n, n, n)) ((p - c).norm() < rb ? air : water).positions.push_back(p);
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
-    const Reconstructor rec(settings(m, 0.5), l0, 3);
+    const Reconstructor rec(settings(m), l0, 3);
     const auto out = rec.reconstruct({water, air});
     ASSERT_EQ(out.size(), 2u);
     const TriangleMesh& w = out[0].mesh;
@@ -143,11 +128,14 @@ TEST(Reconstruct, AirBubbleLeavesACavityInTheWater) {
     EXPECT_TRUE(tw.closed_manifold()) << name(m);
     EXPECT_EQ(tw.euler_characteristic, 4) << name(m) << ": outer shell plus the cavity";
     EXPECT_TRUE(check_topology(a).closed_manifold()) << name(m);
-    // Volumes against the particles' own (one cell each). The bubble comes out 5-6.5% small (measured): both
-    // kernels pull a convex surface in and a concave one out, so the interface sits ~0.1 l0 inside the bubble
-    // (3 x 0.1 / 5 = 6% for a bubble of 5 l0). Stated: 8% for the bubble, 3% for the water.
+    // Volumes against the particles' own (one cell each). The bubble comes out small (measured: levelset 7.9%,
+    // mc 3.2%; water 0.6% and 0.3%): both kernels pull a convex surface in and a concave one out, so the
+    // interface sits inside the bubble, by 0.13 l0 for levelset (3 x 0.13 / 5 = 8% for a bubble of 5 l0):
+    // its spheres of 1.5 l0 round the water's concave cavity more than spheres of l0 would (5-6%), the price
+    // of the flat tops that hardly depend on alignment (see FlatTopHardlyMovesAsTheLatticeCrossesTheVoxels).
+    // Stated: 9% for the bubble, 3% for the water.
     const double cell = l0 * l0 * l0;
-    EXPECT_NEAR(enclosed_volume(a) / (air.positions.size() * cell), 1.0, 0.08) << name(m);
+    EXPECT_NEAR(enclosed_volume(a) / (air.positions.size() * cell), 1.0, 0.09) << name(m);
     EXPECT_NEAR(enclosed_volume(w) / (water.positions.size() * cell), 1.0, 0.03) << name(m);
     // The cavity's wall is the bubble's surface, met from the other side: the water's inner shell and the
     // bubble's mesh coincide (same zero crossings of psi_water = -psi_air).
@@ -168,7 +156,7 @@ TEST(Reconstruct, TwoDimensionalCacheBecomesAClosedSlab) {
   for (int i = 0; i < 20; ++i)
     for (int j = 0; j < 8; ++j) p.emplace_back((i + 0.5) * l0, (j + 0.5) * l0, 0.0f);
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
-    SurfaceSettings s = settings(m, 0.5);
+    SurfaceSettings s = settings(m);
     s.slab_depth = 6 * l0;
     const Reconstructor rec(s, l0, 2);
     const TriangleMesh mesh = rec.reconstruct({{"water", p}})[0].mesh;
@@ -182,8 +170,8 @@ TEST(Reconstruct, TwoDimensionalCacheBecomesAClosedSlab) {
     EXPECT_NEAR(b.max.x(), 20 * l0, 0.1 * l0) << name(m);
     EXPECT_NEAR(b.min.y(), 0.0, 0.1 * l0) << name(m);
     EXPECT_NEAR(b.max.y(), 8 * l0, 0.1 * l0) << name(m);
-    // Volume: cross-section area times depth, less the rounded edges (to 6%).
-    EXPECT_NEAR(enclosed_volume(mesh) / (20 * 8 * 6 * l0 * l0 * l0), 1.0, 0.06) << name(m);
+    // Volume: cross-section area times depth, less the rounded edges (measured 1.6% and 1.4% short; to 3%).
+    EXPECT_NEAR(enclosed_volume(mesh) / (20 * 8 * 6 * l0 * l0 * l0), 1.0, 0.03) << name(m);
     // The mid-plane section is the 2D rectangle: vertices near z = 0 lie on its outline.
     for (const auto& q : mesh.positions) {
       if (std::abs(q.z()) > 0.5 * l0) continue;
@@ -191,5 +179,20 @@ TEST(Reconstruct, TwoDimensionalCacheBecomesAClosedSlab) {
       const double dy = std::min(std::abs(double(q.y())), std::abs(q.y() - 8 * l0));
       EXPECT_LT(std::min(dx, dy), 0.6 * l0) << name(m);  // within the edge rounding of a side
     }
+  }
+}
+
+TEST(Reconstruct, FlatTopHardlyMovesAsTheLatticeCrossesTheVoxels) {
+  // A 24 x 10 x 24 lattice block moved by 0, 1/5 ... 4/5 of a voxel (surface/quality.h). At a voxel that
+  // divides l0 the lattice's bumps alias coherently over the whole face and its mean height follows the
+  // shift (measured at 0.5 l0: levelset 0.047, mc 0.010 l0); the default voxel (0.6 l0) spreads the phases.
+  // Stated: below 0.02 l0 at the defaults (measured: levelset 0.010, mc 0.016), with the disordered block's top
+  // rough by less than 0.1 l0 RMS (measured 0.060 and 0.082) and every mesh closed.
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    const Reconstructor rec(settings(m), l0, 3);
+    const Quality q = measure_quality(rec);
+    EXPECT_LT(q.alignment_spread, 0.02) << name(m);
+    EXPECT_LT(q.roughness, 0.1) << name(m);
+    EXPECT_TRUE(q.closed) << name(m);
   }
 }

@@ -128,15 +128,18 @@ TEST(SurfaceSettings, DefaultsAndEveryKey) {
   const double l0 = 0.02;
   const SurfaceSettings d = SurfaceSettings::from_params(P("{}"), l0);
   EXPECT_EQ(d.method, Method::LevelSet);
-  EXPECT_DOUBLE_EQ(d.voxel, 0.5);
+  EXPECT_DOUBLE_EQ(d.voxel, 0.6);
   EXPECT_DOUBLE_EQ(d.slab_depth, 20 * l0);
   EXPECT_DOUBLE_EQ(d.solid_thickness, 2 * l0);
-  EXPECT_EQ(d.levelset.filters.size(), 3u);
-  EXPECT_DOUBLE_EQ(d.mc.kernel_radius, 2.0);
+  EXPECT_DOUBLE_EQ(d.levelset.radius, 1.5);
+  ASSERT_EQ(d.levelset.filters.size(), 1u);
+  EXPECT_EQ(d.levelset.filters[0].kind, FilterOp::Kind::MeanCurvature);
+  EXPECT_DOUBLE_EQ(d.levelset.filters[0].amount, 1.0 / 6.0);
+  EXPECT_DOUBLE_EQ(d.mc.kernel_radius, 1.5);
 
   const SurfaceSettings s = SurfaceSettings::from_params(P(R"({"method": "mc", "voxel": 0.3, "slab_depth": 0.5,
       "solid_thickness": 0.05, "calibrate": false,
-      "levelset": {"radius": 1.5, "adaptivity": 0.2, "renormalization": "weno5", "filters": [
+      "levelset": {"radius": 1.25, "adaptivity": 0.2, "renormalization": "weno5", "filters": [
         {"op": "dilate", "distance": 1}, {"op": "gaussian", "width": 0.5}, {"op": "laplacian", "time": 0.1},
         {"op": "erode", "distance": 1}]},
       "mc": {"kernel": "zhu_bridson2005", "kernel_radius": 2.5}})"), l0);
@@ -144,7 +147,7 @@ TEST(SurfaceSettings, DefaultsAndEveryKey) {
   EXPECT_DOUBLE_EQ(s.voxel, 0.3);
   EXPECT_DOUBLE_EQ(s.slab_depth, 0.5);
   EXPECT_FALSE(s.calibrate);
-  EXPECT_DOUBLE_EQ(s.levelset.radius, 1.5);
+  EXPECT_DOUBLE_EQ(s.levelset.radius, 1.25);
   EXPECT_EQ(s.levelset.renormalization, Renormalization::Weno5);
   ASSERT_EQ(s.levelset.filters.size(), 4u);
   EXPECT_EQ(s.levelset.filters[1].kind, FilterOp::Kind::Gaussian);
