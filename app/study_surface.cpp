@@ -1,0 +1,297 @@
+// mpsfx study surface: speed against accuracy of the two surfacing methods over voxel size and smoothing.
+// For each configuration: the quality measures of surface/quality.h (ball volume and area error, flat-top
+// flatness and offset, sub-voxel alignment spread) and the time to surface a 100k-particle dam-break-like column
+// (best of a few runs). Writes docs/study/surface_study.csv and a gnuplot chart (surface_study.png) of each error
+// against time, both methods, with the Pareto front of each.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "app/cli_common.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+#include "surface/quality.h"
+#include "surface/reconstruct.h"
+
+namespace fs = std::filesystem;
+
+namespace mpsfx::cli {
+namespace {
+
+using surface::FilterOp;
+using surface::Method;
+using surface::SurfaceSettings;
+
+constexpr double kL0 = 0.01;
+constexpr std::size_t kColumn = 100000;
+
+struct Config {
+  std::string label;
+  SurfaceSettings s;
+};
+
+struct Row {
+  Config c;
+  surface::Quality q;
+  std::size_t particles = 0;
+  double seconds = 0.0;  // to surface the column once
+  bool pareto_volume = false, pareto_flat = false;
+};
+
+std::string describe(const SurfaceSettings& s) {
+  if (s.method == Method::MarchingCubes) return fmt::format("mc R={:g} vox={:.3g}", s.mc.kernel_radius, s.voxel);
+  std::string f;
+  for (const FilterOp& op : s.levelset.filters) {
+    const char* k = op.kind == FilterOp::Kind::Dilate          ? "D"
+                    : op.kind == FilterOp::Kind::Erode         ? "E"
+                    : op.kind == FilterOp::Kind::MeanCurvature ? "MCF"
+                    : op.kind == FilterOp::Kind::Laplacian     ? "LAP"
+                    : op.kind == FilterOp::Kind::Gaussian      ? "G"
+                    : op.kind == FilterOp::Kind::Mean          ? "MEAN"
+                                                               : "MED";
+    f += fmt::format("{}{}{:.3g}", f.empty() ? "" : "+", k, op.amount);
+  }
+  return fmt::format("ls r={:g} vox={:.3g} {}{}", s.levelset.radius, s.voxel, f.empty() ? "none" : f,
+                     s.levelset.renormalization == surface::Renormalization::Weno5 ? " weno5" : "");
+}
+
+std::vector<Config> configs(bool quick) {
+  std::vector<Config> out;
+  auto ls = [&](double voxel, double radius, std::vector<FilterOp> filters) {
+    Config c;
+    c.s.method = Method::LevelSet;
+    c.s.voxel = voxel;
+    c.s.levelset.radius = radius;
+    c.s.levelset.filters = std::move(filters);
+    out.push_back(c);
+    return &out.back();
+  };
+  auto mc = [&](double voxel, double R) {
+    Config c;
+    c.s.method = Method::MarchingCubes;
+    c.s.voxel = voxel;
+    c.s.mc.kernel_radius = R;
+    out.push_back(c);
+  };
+  using K = FilterOp::Kind;
+  const std::vector<FilterOp> dflt = surface::LevelSetSettings::default_filters();
+  const std::vector<FilterOp> mcf = {{K::MeanCurvature, 1.0 / 6.0}};
+  if (quick) {
+    ls(0.6, 1.5, dflt);
+    mc(0.6, 1.5);
+  } else {
+    // levelset: the default (spheres of 1.5 l0, one short mean-curvature flow) over the voxel size ...
+    for (double v : {0.75, 0.6, 0.5, 0.4, 1.0 / 3.0, 0.25}) ls(v, 1.5, dflt);
+    // ... other smoothing at the default voxel ...
+    ls(0.6, 1.5, {});
+    ls(0.6, 1.5, {{K::MeanCurvature, 1.0 / 3.0}});
+    ls(0.6, 1.5, {{K::Dilate, 0.5}, {K::MeanCurvature, 1.0 / 6.0}, {K::Erode, 0.5}});
+    ls(0.6, 1.5, {{K::Gaussian, 0.5}});
+    ls(0.6, 1.5, dflt)->s.levelset.renormalization = surface::Renormalization::Weno5;
+    // ... other sphere radii, and the earlier default (spheres of l0 closed by dilate/erode, voxel 0.5 l0).
+    for (double r : {1.0, 1.25, 2.0}) ls(0.6, r, mcf);
+    ls(0.5, 1.0, {});
+    ls(0.5, 1.0, {{K::Dilate, 0.5}, {K::MeanCurvature, 1.0 / 6.0}, {K::Erode, 0.5}});
+    // mc: the default kernel (1.5 l0) over the voxel size, other kernels at the default voxel and at 0.5.
+    for (double v : {1.0, 0.75, 0.6, 0.5, 0.4, 1.0 / 3.0, 0.25}) mc(v, 1.5);
+    for (double R : {1.25, 2.0, 3.0}) mc(0.6, R);
+    mc(0.5, 2.0);
+  }
+  for (auto& c : out) c.label = describe(c.s);
+  return out;
+}
+
+// Non-dominated rows for (seconds, metric).
+template <class Metric, class Flag>
+void mark_pareto(std::vector<Row>& rows, Method m, Metric metric, Flag flag) {
+  for (auto& r : rows) {
+    if (r.c.s.method != m) continue;
+    flag(r) = true;
+    for (const auto& o : rows) {
+      if (&o == &r || o.c.s.method != m) continue;
+      const bool no_worse = o.seconds <= r.seconds && metric(o) <= metric(r);
+      const bool better = o.seconds < r.seconds || metric(o) < metric(r);
+      if (no_worse && better) {
+        flag(r) = false;
+        break;
+      }
+    }
+  }
+}
+
+void mark_pareto(std::vector<Row>& rows) {
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    mark_pareto(rows, m, [](const Row& r) { return r.q.ball_volume_error; }, [](Row& r) -> bool& { return r.pareto_volume; });
+    // Flatness and the wobble as the lattice crosses the voxels are both "bumps of a flat top".
+    mark_pareto(rows, m, [](const Row& r) { return std::max(r.q.flatness, r.q.alignment_spread); },
+                [](Row& r) -> bool& { return r.pareto_flat; });
+  }
+}
+
+void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& machine) {
+  // Per method: points (time per M particles, ball volume error %, flatness, alignment, label) and fronts.
+  for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
+    const std::string tag = surface::method_name(m);
+    std::string pts, fv, ff;
+    std::vector<const Row*> sel;
+    for (const auto& r : rows)
+      if (r.c.s.method == m) sel.push_back(&r);
+    std::sort(sel.begin(), sel.end(), [](auto* a, auto* b) { return a->seconds < b->seconds; });
+    for (const Row* r : sel) {
+      const double t = r->seconds / (double(r->particles) / 1e6);
+      pts += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} \"{}\"\n", t, 100.0 * r->q.ball_volume_error, r->q.flatness,
+                         r->q.alignment_spread, r->c.label);
+      if (r->pareto_volume) fv += fmt::format("{:.4f} {:.4f}\n", t, 100.0 * r->q.ball_volume_error);
+      if (r->pareto_flat) ff += fmt::format("{:.4f} {:.4f}\n", t, std::max(r->q.flatness, r->q.alignment_spread));
+    }
+    write_file_atomically(out / fmt::format("surface_study_{}.dat", tag), pts);
+    write_file_atomically(out / fmt::format("surface_study_{}_front_volume.dat", tag), fv);
+    write_file_atomically(out / fmt::format("surface_study_{}_front_flat.dat", tag), ff);
+  }
+  const std::string gp = fmt::format(
+      "set terminal pngcairo size 1500,1400 font ',10' noenhanced\n"
+      "set output 'surface_study.png'\n"
+      "set multiplot layout 2,1 title \"Surfaces: quality vs time to surface a 100k-particle column ({})\"\n"
+      "set logscale xy\nset grid\nset key top right\n"
+      "set xlabel 'seconds per million particles (log)'\n"
+      "set ylabel 'ball (12 l0) volume error [%] (log)'\n"
+      "plot 'surface_study_levelset.dat' using 1:2 with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'levelset', \\\n"
+      "     '' using 1:2:5 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
+      "     'surface_study_levelset_front_volume.dat' using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'levelset front', \\\n"
+      "     'surface_study_mc.dat' using 1:2 with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc', \\\n"
+      "     '' using 1:2:5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
+      "     'surface_study_mc_front_volume.dat' using 1:2 with lines lw 2 lc rgb '#d62728' title 'mc front'\n"
+      "set ylabel 'flat top: range and alignment spread [l0] (log)'\n"
+      "plot 'surface_study_levelset.dat' using 1:3 with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'levelset flatness', \\\n"
+      "     '' using 1:4 with points pt 6 ps 1.5 lc rgb '#1f77b4' title 'levelset alignment spread', \\\n"
+      "     '' using 1:(($3>$4)?$3:$4):5 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
+      "     'surface_study_levelset_front_flat.dat' using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'levelset front (max of both)', \\\n"
+      "     'surface_study_mc.dat' using 1:3 with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc flatness', \\\n"
+      "     '' using 1:4 with points pt 4 ps 1.5 lc rgb '#d62728' title 'mc alignment spread', \\\n"
+      "     '' using 1:(($3>$4)?$3:$4):5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
+      "     'surface_study_mc_front_flat.dat' using 1:2 with lines lw 2 lc rgb '#d62728' title 'mc front (max of both)'\n"
+      "unset multiplot\n",
+      machine);
+  write_file_atomically(out / "surface_study.gp", gp);
+  const std::string cmd = fmt::format("cd '{}' && gnuplot surface_study.gp 2>&1", out.string());
+  if (std::system(cmd.c_str()) != 0)
+    std::fprintf(stderr, "study: gnuplot failed or is missing; CSV written, chart not drawn\n");
+}
+
+const char* kHeader =
+    "label,method,voxel_l0,radius_l0,kernel_radius_l0,filters,particles,seconds,particles_per_second,"
+    "ball_volume_error,ball_area_error,flatness_l0,face_offset_l0,alignment_spread_l0,closed,pareto_volume,"
+    "pareto_flat\n";
+
+void write_outputs(const std::vector<Row>& rows, const fs::path& out, const std::string& machine) {
+  ensure_writable_dir(out);
+  std::string csv = kHeader;
+  for (const auto& r : rows) {
+    const auto& s = r.c.s;
+    const auto f0 = r.c.label.find("vox=");
+    const std::string filters = s.method == Method::LevelSet ? r.c.label.substr(r.c.label.find(' ', f0) + 1) : "";
+    csv += fmt::format("\"{}\",{},{:.4g},{:g},{:g},\"{}\",{},{:.4f},{:.4g},{:.5f},{:.5f},{:.4f},{:.4f},{:.4f},{},{},{}\n",
+                       r.c.label, surface::method_name(s.method), s.voxel, s.levelset.radius, s.mc.kernel_radius,
+                       filters, r.particles, r.seconds, double(r.particles) / r.seconds, r.q.ball_volume_error,
+                       r.q.ball_area_error, r.q.flatness, r.q.face_offset, r.q.alignment_spread, r.q.closed ? 1 : 0,
+                       r.pareto_volume ? 1 : 0, r.pareto_flat ? 1 : 0);
+  }
+  write_file_atomically(out / "surface_study.csv", csv);
+  plot(rows, out, machine);
+}
+
+// Rows back from a CSV this study wrote (for --replot).
+std::vector<Row> read_csv(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string(), "", "cannot open study CSV");
+  std::vector<Row> rows;
+  std::string line;
+  std::getline(in, line);
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    // Quoted fields (label, filters) hold no commas.
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x.size() >= 2 && x.front() == '"' ? x.substr(1, x.size() - 2) : x);
+    if (f.size() < 17) throw InputError(file.string(), fmt::format("line {}", n), "row has too few columns");
+    Row r;
+    r.c.label = f[0];
+    r.c.s.method = f[1] == "mc" ? Method::MarchingCubes : Method::LevelSet;
+    r.c.s.voxel = std::stod(f[2]);
+    r.particles = std::stoul(f[6]);
+    r.seconds = std::stod(f[7]);
+    r.q.ball_volume_error = std::stod(f[9]);
+    r.q.ball_area_error = std::stod(f[10]);
+    r.q.flatness = std::stod(f[11]);
+    r.q.face_offset = std::stod(f[12]);
+    r.q.alignment_spread = std::stod(f[13]);
+    r.q.closed = f[14] == "1";
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string a;
+  in >> a;
+  return a.empty() ? "?" : a;
+}
+
+}  // namespace
+
+void add_study_surface(CLI::App& study, int& exit_code) {
+  struct Opts {
+    std::string out = "docs/study", machine, replot;
+    bool quick = false;
+    int threads = 2, repeats = 3;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* cmd = study.add_subcommand("surface", "surfaces: voxel size x smoothing x method, quality vs time");
+  cmd->add_option("-o,--out", o->out, "output folder for CSV, data and chart");
+  cmd->add_option("--machine", o->machine, "machine description printed on the chart");
+  cmd->add_option("--repeats", o->repeats, "timed runs per configuration (the fastest counts)")->check(CLI::Range(1, 100));
+  cmd->add_flag("--quick", o->quick, "one configuration per method (for smoke tests)");
+  cmd->add_option("--replot", o->replot, "redraw the chart from a CSV this study wrote, without running");
+  cmd->add_option("--threads", o->threads, "worker threads (default 2, as the benchmark)")->check(CLI::Range(0, 4096));
+  cmd->callback([o, &exit_code]() {
+    const auto limit = limit_threads(o->threads);
+    std::vector<Row> rows;
+    if (!o->replot.empty()) {
+      rows = read_csv(o->replot);
+    } else {
+      const auto column = surface::jittered_column(kColumn, kL0, 0.1);
+      const auto cfgs = configs(o->quick);
+      const std::string load0 = load_average();
+      for (std::size_t k = 0; k < cfgs.size(); ++k) {
+        Row r;
+        r.c = cfgs[k];
+        r.particles = column.size();
+        const surface::Reconstructor rec(r.c.s, kL0, 3);
+        r.q = surface::measure_quality(rec);
+        r.seconds = 1e300;
+        for (int i = 0; i < o->repeats; ++i) {
+          const auto t0 = std::chrono::steady_clock::now();
+          const auto surf = rec.reconstruct({{"water", column}});
+          r.seconds = std::min(r.seconds, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::fprintf(stderr, "[%zu/%zu] %-44s %6.3f s  ball V %.3f %%  flat %.4f  offset %+.4f  align %.4f  rough %.4f l0%s\n",
+                     k + 1, cfgs.size(), r.c.label.c_str(), r.seconds, 100 * r.q.ball_volume_error, r.q.flatness,
+                     r.q.face_offset, r.q.alignment_spread, r.q.roughness, r.q.closed ? "" : "  NOT CLOSED");
+        rows.push_back(std::move(r));
+      }
+      if (o->machine.empty())
+        o->machine = fmt::format("{} threads, load average {} -> {}", o->threads, load0, load_average());
+    }
+    mark_pareto(rows);
+    write_outputs(rows, o->out, o->machine);
+    std::printf("study written to %s (surface_study.csv, surface_study.png)\n", o->out.c_str());
+    exit_code = 0;
+  });
+}
+
+}  // namespace mpsfx::cli
