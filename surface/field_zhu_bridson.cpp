@@ -5,9 +5,10 @@
 #include <limits>
 #include <unordered_map>
 
-#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
+
+#include "surface/grid_ops.h"
 
 namespace mpsfx::surface {
 
@@ -36,6 +37,7 @@ FloatGrid::Ptr sample_zhu_bridson(const std::vector<Eigen::Vector3f>& pts, doubl
   grid->setTransform(voxel_transform(dx));
   grid->setGridClass(openvdb::GRID_LEVEL_SET);  // signed, negative inside; not a distance field far away
   if (pts.empty()) return grid;
+  check_index_range(pts, dx, R + kLeafDim * dx);
   const double inv_dx = 1.0 / dx, Rv = R * inv_dx, Rv2 = Rv * Rv, inv_Rv2 = 1.0 / Rv2;
 
   // Bucket the particles by the leaf holding their nearest voxel.
@@ -140,31 +142,6 @@ double zhu_bridson_at(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vect
   }
   if (w <= 0.0) return std::numeric_limits<double>::infinity();
   return (x - acc / w).norm() - r;
-}
-
-}  // namespace mpsfx::surface
-
-namespace mpsfx::surface {
-
-void field_subtract(FloatGrid& a, const FloatGrid& b) {
-  if (a.empty() || b.empty()) return;
-  openvdb::tree::LeafManager<FloatGrid::TreeType> leaves(a.tree());
-  leaves.foreach([&](LeafT& leaf, std::size_t) {
-    openvdb::tree::ValueAccessor<const FloatGrid::TreeType> acc(b.tree());  // background of b: outside b
-    for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(std::max(*it, -acc.getValue(it.getCoord())));
-  });
-}
-
-void field_clip_to_slab(FloatGrid& a, double half_depth) {
-  if (a.empty()) return;
-  const double dx = a.voxelSize()[0];
-  openvdb::tree::LeafManager<FloatGrid::TreeType> leaves(a.tree());
-  leaves.foreach([&](LeafT& leaf, std::size_t) {
-    for (auto it = leaf.beginValueOn(); it; ++it) {
-      const double z = it.getCoord().z() * dx;
-      it.setValue(std::max(*it, static_cast<float>(std::abs(z) - half_depth)));
-    }
-  });
 }
 
 }  // namespace mpsfx::surface
