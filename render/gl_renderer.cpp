@@ -32,10 +32,11 @@ uniform mat4 u_viewproj;
 out vec3 v_pos;
 out vec3 v_nrm;
 #if MATERIAL_TYPE == 3
-// Screen-space refraction offset, per vertex: where the refracted ray would leave a volume u_depth_guess thick
-// (per-pixel projection cost a third of the liquid's fragment work in llvmpipe).
+// Screen-space refraction offset in pixels, per vertex: where the refracted ray would leave a volume
+// u_depth_guess thick (per-pixel projection cost a third of the liquid's fragment work in llvmpipe).
 uniform vec3 u_eye;
 uniform float u_ior, u_depth_guess;
+uniform vec2 u_size;
 out vec2 v_refract;
 #endif
 void main() {
@@ -45,7 +46,7 @@ void main() {
 #if MATERIAL_TYPE == 3
   vec3 rd = refract(normalize(a_pos - u_eye), normalize(a_nrm), 1.0 / u_ior);
   vec4 q = u_viewproj * vec4(a_pos + rd * u_depth_guess, 1.0);
-  v_refract = q.w > 0.0 ? 0.5 * (q.xy / q.w - gl_Position.xy / gl_Position.w) : vec2(0.0);
+  v_refract = q.w > 0.0 ? (0.5 * u_size) * (q.xy / q.w - gl_Position.xy / gl_Position.w) : vec2(0.0);
 #endif
 }
 )";
@@ -74,7 +75,14 @@ vec3 sky_mean(vec3 n) {
 }
 // Schlick's approximation: the preview trades the exact dielectric formula (branches and divisions, all executed
 // by llvmpipe whatever the condition) for five multiplications.
-vec3 schlick(float c, vec3 f0) {
+// F0 is grey for dielectrics and plastics: a scalar there (llvmpipe's SoA code spends three operations on every
+// vec3 one), an RGB colour only for metals (MATERIAL_TYPE 2).
+#if MATERIAL_TYPE == 2
+#define F0T vec3
+#else
+#define F0T float
+#endif
+F0T schlick(float c, F0T f0) {
   float m = 1.0 - clamp(c, 0.0, 1.0), m2 = m * m;
   return f0 + (1.0 - f0) * (m2 * m2 * m);
 }
@@ -95,7 +103,7 @@ void diffuse_lights(vec3 p, vec3 n, out vec3 irr) {
 // Direct light of the area lights (each as a point at its centre, highlight widened by its angular size):
 // irradiance for the diffuse part, and GGX specular radiance with Schlick's Fresnel from f0 and Kelemen &
 // Szirmay-Kalos's visibility 1 / (4 (v.h)^2) in place of the Smith term.
-void area_lights(vec3 p, vec3 n, vec3 v, float alpha, vec3 f0, out vec3 irr, out vec3 spec) {
+void area_lights(vec3 p, vec3 n, vec3 v, float alpha, F0T f0, out vec3 irr, out vec3 spec) {
   irr = vec3(0.0);
   spec = vec3(0.0);
   for (int i = 0; i < NUM_LIGHTS; ++i) {
@@ -121,11 +129,12 @@ in vec3 v_nrm;
 in vec2 v_refract;
 #endif
 out vec4 o_color;
-uniform vec3 u_color, u_color2, u_f0, u_absorb;
+uniform vec3 u_color, u_color2, u_absorb;
+uniform F0T u_f0;
 uniform float u_checker, u_ior, u_alpha;
 uniform sampler2D u_back_depth;
 uniform sampler2D u_background;
-uniform vec2 u_inv_size;
+uniform vec2 u_size;
 uniform float u_near, u_far;
 const float DEPTH_RANGE = 0.9999;  // surfaces use [0, DEPTH_RANGE]; 1 is the sky's
 float eye_depth(float d) {
@@ -137,13 +146,16 @@ void main() {
   vec3 v = normalize(u_eye - v_pos);
 #if MATERIAL_TYPE == 3
   // Front faces only reach here (back faces are culled): n faces the viewer.
-  vec3 f = schlick(dot(n, v), u_f0);
+  F0T f = schlick(dot(n, v), u_f0);
   vec3 irr, spec;
   area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
-  vec2 uv = gl_FragCoord.xy * u_inv_size;
-  float thickness = clamp(eye_depth(texture(u_back_depth, uv).r) - eye_depth(gl_FragCoord.z), 0.0, 1e3);
+  // Unfiltered fetches by texel index: the same texels as nearest-filtered lookups at the pixel centres, without
+  // llvmpipe's coordinate scaling and wrapping.
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  float thickness = clamp(eye_depth(texelFetch(u_back_depth, px, 0).r) - eye_depth(gl_FragCoord.z), 0.0, 1e3);
   // Screen-space refraction: the background where the refracted ray leaves the volume, approximately.
-  vec3 behind = texture(u_background, clamp(uv + v_refract, vec2(0.0), vec2(1.0))).rgb;
+  ivec2 q = clamp(ivec2(floor(gl_FragCoord.xy + v_refract)), ivec2(0), ivec2(u_size) - 1);
+  vec3 behind = texelFetch(u_background, q, 0).rgb;
   o_color = vec4(f * sky(reflect(-v, n)) + spec + (1.0 - f) * exp(-u_absorb * thickness) * behind, 1.0);
 #else
   if (dot(n, v) < 0.0) n = -n;  // opaque surfaces are two-sided
@@ -160,11 +172,11 @@ void main() {
   vec3 r = reflect(-v, n);
 #if MATERIAL_TYPE == 2
   area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
-  vec3 f = schlick(dot(n, v), u_f0);
+  F0T f = schlick(dot(n, v), u_f0);
   o_color = vec4(spec + f * mix(sky(r), sky_mean(n), u_alpha), 1.0);
 #elif MATERIAL_TYPE == 1
   area_lights(v_pos, n, v, u_alpha, u_f0, irr, spec);
-  vec3 f = schlick(dot(n, v), u_f0);
+  F0T f = schlick(dot(n, v), u_f0);
   vec3 diffuse = albedo * (1.0 - u_f0) * (irr / PI + sky_mean(n));
   o_color = vec4(diffuse + spec + f * mix(sky(r), sky_mean(n), sqrt(u_alpha)), 1.0);
 #else
@@ -483,7 +495,10 @@ struct GlRenderer::Impl {
     // Normal-incidence reflectance: the complex-IOR value for metals, ((n - 1) / (n + 1))^2 for dielectric coats.
     const float r0 = (m.ior - 1.0f) / (m.ior + 1.0f);
     const Rgb f0 = m.type == MaterialType::Conductor ? m.preview_color() : Rgb::Constant(r0 * r0);
-    glUniform3fv(glGetUniformLocation(p, "u_f0"), 1, f0.data());
+    if (m.type == MaterialType::Conductor)
+      glUniform3fv(glGetUniformLocation(p, "u_f0"), 1, f0.data());
+    else
+      glUniform1f(glGetUniformLocation(p, "u_f0"), f0[0]);
     glUniform3fv(glGetUniformLocation(p, "u_absorb"), 1, m.absorption.data());
     glUniform1f(glGetUniformLocation(p, "u_ior"), m.ior);
     glUniform1f(glGetUniformLocation(p, "u_alpha"), m.alpha());
@@ -575,7 +590,7 @@ struct GlRenderer::Impl {
         glUniform1i(glGetUniformLocation(glass, "u_back_depth"), 0);
         glUniform1i(glGetUniformLocation(glass, "u_background"), 1);
         glUniform1f(glGetUniformLocation(glass, "u_depth_guess"), g->depth_guess);
-        glUniform2f(glGetUniformLocation(glass, "u_inv_size"), 1.0f / static_cast<float>(w), 1.0f / static_cast<float>(h));
+        glUniform2f(glGetUniformLocation(glass, "u_size"), static_cast<float>(w), static_cast<float>(h));
         glUniform1f(glGetUniformLocation(glass, "u_near"), near_plane);
         glUniform1f(glGetUniformLocation(glass, "u_far"), far_plane);
         glDrawElements(GL_TRIANGLES, g->count, GL_UNSIGNED_INT, nullptr);
@@ -585,15 +600,27 @@ struct GlRenderer::Impl {
       glDepthMask(GL_TRUE);
     }
 
-    // 4. Resolve, turned upside down on the way (OpenGL rows run bottom-up, images top-down), and read back.
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, out_fbo);
-    glBlitFramebuffer(0, 0, w, h, 0, h, w, 0, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, out_fbo);
+    // 4. Read back (resolved first when multisampled). OpenGL rows run bottom-up, images top-down: the rows are
+    // swapped on the CPU. A flipping blit did it before: a full-frame draw in llvmpipe, about 7 ms of a 65 ms
+    // liquid frame when measured (docs/render.md, 2026-12-14).
+    if (fbo_samples > 1) {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, out_fbo);
+      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, out_fbo);
+    } else {
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_fbo);
+    }
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
-    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());    glBindVertexArray(0);
+    const std::size_t row = static_cast<std::size_t>(w) * 3;
+    std::vector<std::uint8_t> rgb(row * h);
+    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());
+    for (int y = 0; y < h / 2; ++y)
+      std::swap_ranges(rgb.begin() + static_cast<std::ptrdiff_t>(row * y),
+                       rgb.begin() + static_cast<std::ptrdiff_t>(row * (y + 1)),
+                       rgb.begin() + static_cast<std::ptrdiff_t>(row * (h - 1 - y)));
+    glBindVertexArray(0);
     if (const GLenum err = glGetError(); err != GL_NO_ERROR)
       throw std::runtime_error(fmt::format("OpenGL error 0x{:x} while drawing", err));
     return rgb;

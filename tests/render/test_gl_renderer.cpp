@@ -80,6 +80,33 @@ TEST(GlRenderer, SilhouetteMatchesThePathTracer) {
   EXPECT_NEAR(ay / na, by / nb, 0.3);
 }
 
+TEST(GlRenderer, MultisampledImageIsUprightAndAgreesWithSingleSample) {
+  // MSAA takes its own read-back path (resolve blit, then the rows swapped on the CPU): a disc placed high in the
+  // frame must land where the path tracer puts it, and cover the single-sample image's pixels up to the rim.
+  RenderConfig cfg = disc_config();
+  FrameScene fs;
+  add_mesh(fs, cfg, "ball", make_sphere({0, 0.25f, 0}, 0.3f, 64, 128));
+  GlRenderer gl;
+  PathTracer pt;
+  const auto single = mask(gl.render(cfg, fs), 0.005f), traced = mask(pt.render(cfg, fs), 0.005f);
+  cfg.gl_samples = 4;
+  const auto msaa = mask(gl.render(cfg, fs), 0.005f);
+  auto centroid_y = [](const std::vector<bool>& m) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < m.size(); ++i)
+      if (m[i]) sum += static_cast<double>(i / 96), ++n;
+    return n ? sum / n : -1.0;
+  };
+  int differ = 0, area = 0;
+  for (std::size_t i = 0; i < msaa.size(); ++i) differ += msaa[i] != single[i], area += msaa[i];
+  ASSERT_GT(area, 100);
+  EXPECT_LT(centroid_y(msaa), 32.0 - 5.0);  // above the middle row (rows run top-down)
+  EXPECT_NEAR(centroid_y(msaa), centroid_y(traced), 0.3);
+  EXPECT_NEAR(centroid_y(msaa), centroid_y(single), 0.3);
+  EXPECT_LT(differ, 2.0 * std::sqrt(M_PI * area));  // a band about one pixel wide along the rim (2 pi r)
+}
+
 TEST(GlRenderer, AThinGlassTankDoesNotDisplaceWhatIsInside) {
   // Seen obliquely (35 degrees) through the 2 cm front wall of a glass tank, a ball moves by
   // t (tan 35 - tan 22.5) = 6 mm, a quarter of a pixel here. The preview's screen-space refraction assumes the
