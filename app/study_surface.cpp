@@ -1,10 +1,13 @@
 // mpsfx study surface: speed against accuracy of the two surfacing methods over voxel size and smoothing.
 // For each configuration: the quality measures of surface/quality.h (ball volume and area error, flat-top
-// flatness and offset, sub-voxel alignment spread) and the time to surface a 100k-particle dam-break-like column
-// (best of a few runs). Writes docs/study/surface_study.csv and a gnuplot chart (surface_study.png) of each error
-// against time, both methods, with the Pareto front of each.
+// flatness and offset, sub-voxel alignment spread, roughness), the volume drift over a real 3D dam break (the
+// cache of `mpsfx simulate scenes/dambreak_3d.json`: how much a splashing fluid's mesh gains or loses against
+// its first frame) and the time to surface a 100k-particle dam-break-like column (best of a few runs). Writes
+// docs/study/surface_study.csv and a gnuplot chart (surface_study.png) of each error against time, both
+// methods, with the Pareto front of each.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -12,8 +15,10 @@
 #include <fmt/format.h>
 
 #include "app/cli_common.h"
+#include "sim/cache/cache.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
+#include "surface/mesh_measure.h"
 #include "surface/quality.h"
 #include "surface/reconstruct.h"
 
@@ -39,6 +44,7 @@ struct Row {
   surface::Quality q;
   std::size_t particles = 0;
   double seconds = 0.0;  // to surface the column once
+  double drift = std::nan("");  // max over the dam-break frames of |V_k / V_0 - 1|
   bool pareto_volume = false, pareto_flat = false;
 };
 
@@ -79,26 +85,28 @@ std::vector<Config> configs(bool quick) {
   };
   using K = FilterOp::Kind;
   const std::vector<FilterOp> dflt = surface::LevelSetSettings::default_filters();
-  const std::vector<FilterOp> mcf = {{K::MeanCurvature, 1.0 / 6.0}};
+  const std::vector<FilterOp> closing = {{K::Dilate, 0.5}, {K::MeanCurvature, 1.0 / 6.0}, {K::Erode, 0.5}};
   if (quick) {
-    ls(0.6, 1.5, dflt);
+    ls(0.6, 1.0, dflt);
     mc(0.6, 1.5);
   } else {
-    // levelset: the default (spheres of 1.5 l0, one short mean-curvature flow) over the voxel size ...
-    for (double v : {0.75, 0.6, 0.5, 0.4, 1.0 / 3.0, 0.25}) ls(v, 1.5, dflt);
-    // ... other smoothing at the default voxel ...
-    ls(0.6, 1.5, {});
-    ls(0.6, 1.5, {{K::MeanCurvature, 1.0 / 3.0}});
-    ls(0.6, 1.5, {{K::Dilate, 0.5}, {K::MeanCurvature, 1.0 / 6.0}, {K::Erode, 0.5}});
-    ls(0.6, 1.5, {{K::Gaussian, 0.5}});
-    ls(0.6, 1.5, dflt)->s.levelset.renormalization = surface::Renormalization::Weno5;
-    // ... other sphere radii, and the earlier default (spheres of l0 closed by dilate/erode, voxel 0.5 l0).
-    for (double r : {1.0, 1.25, 2.0}) ls(0.6, r, mcf);
-    ls(0.5, 1.0, {});
-    ls(0.5, 1.0, {{K::Dilate, 0.5}, {K::MeanCurvature, 1.0 / 6.0}, {K::Erode, 0.5}});
-    // mc: the default kernel (1.5 l0) over the voxel size, other kernels at the default voxel and at 0.5.
+    // levelset: the default (spheres of l0, mean-curvature flow for l0^2/3) over the voxel size ...
+    for (double v : {2.0 / 3.0, 0.6, 0.5, 0.45, 0.4, 1.0 / 3.0, 0.25}) ls(v, 1.0, dflt);
+    // ... other smoothing and radii at the default voxel ...
+    ls(0.6, 1.0, {});
+    ls(0.6, 1.0, {{K::MeanCurvature, 1.0 / 6.0}});
+    ls(0.6, 1.0, {{K::MeanCurvature, 2.0 / 3.0}});
+    ls(0.6, 1.0, closing);
+    ls(0.6, 1.0, {{K::Gaussian, 0.5}});
+    ls(0.6, 1.0, dflt)->s.levelset.renormalization = surface::Renormalization::Weno5;
+    ls(0.6, 1.25, dflt);
+    ls(0.6, 1.5, {{K::MeanCurvature, 1.0 / 6.0}});
+    // ... and the earlier default (a dilate/erode closing around a short flow, voxel 0.5 l0).
+    ls(0.5, 1.0, closing);
+    // mc: the default kernel (1.5 l0) over the voxel size, other kernels at the default voxel, the earlier
+    // default (kernel 2 l0, voxel 0.5 l0).
     for (double v : {1.0, 0.75, 0.6, 0.5, 0.4, 1.0 / 3.0, 0.25}) mc(v, 1.5);
-    for (double R : {1.25, 2.0, 3.0}) mc(0.6, R);
+    for (double R : {1.25, 1.75, 2.0, 3.0}) mc(0.6, R);
     mc(0.5, 2.0);
   }
   for (auto& c : out) c.label = describe(c.s);
@@ -143,8 +151,8 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
     std::sort(sel.begin(), sel.end(), [](auto* a, auto* b) { return a->seconds < b->seconds; });
     for (const Row* r : sel) {
       const double t = r->seconds / (double(r->particles) / 1e6);
-      pts += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} \"{}\"\n", t, 100.0 * r->q.ball_volume_error, r->q.flatness,
-                         r->q.alignment_spread, r->c.label);
+      pts += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} \"{}\" {:.4f}\n", t, 100.0 * r->q.ball_volume_error, r->q.flatness,
+                         r->q.alignment_spread, r->c.label, std::isnan(r->drift) ? -1.0 : 100.0 * r->drift);
       if (r->pareto_volume) fv += fmt::format("{:.4f} {:.4f}\n", t, 100.0 * r->q.ball_volume_error);
       if (r->pareto_flat) ff += fmt::format("{:.4f} {:.4f}\n", t, std::max(r->q.flatness, r->q.alignment_spread));
     }
@@ -153,9 +161,9 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
     write_file_atomically(out / fmt::format("surface_study_{}_front_flat.dat", tag), ff);
   }
   const std::string gp = fmt::format(
-      "set terminal pngcairo size 1500,1400 font ',10' noenhanced\n"
+      "set terminal pngcairo size 1500,2000 font ',10' noenhanced\n"
       "set output 'surface_study.png'\n"
-      "set multiplot layout 2,1 title \"Surfaces: quality vs time to surface a 100k-particle column ({})\"\n"
+      "set multiplot layout 3,1 title \"Surfaces: quality vs time to surface a 100k-particle column ({})\"\n"
       "set logscale xy\nset grid\nset key top right\n"
       "set xlabel 'seconds per million particles (log)'\n"
       "set ylabel 'ball (12 l0) volume error [%] (log)'\n"
@@ -174,6 +182,11 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
       "     '' using 1:4 with points pt 4 ps 1.5 lc rgb '#d62728' title 'mc alignment spread', \\\n"
       "     '' using 1:(($3>$4)?$3:$4):5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
       "     'surface_study_mc_front_flat.dat' using 1:2 with lines lw 2 lc rgb '#d62728' title 'mc front (max of both)'\n"
+      "set ylabel '3D dam break: max |V/V0 - 1| over frames [%] (log)'\n"
+      "plot 'surface_study_levelset.dat' using 1:($6>0?$6:1/0) with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'levelset', \\\n"
+      "     '' using 1:($6>0?$6:1/0):5 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
+      "     'surface_study_mc.dat' using 1:($6>0?$6:1/0) with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc', \\\n"
+      "     '' using 1:($6>0?$6:1/0):5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle\n"
       "unset multiplot\n",
       machine);
   write_file_atomically(out / "surface_study.gp", gp);
@@ -184,8 +197,8 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
 
 const char* kHeader =
     "label,method,voxel_l0,radius_l0,kernel_radius_l0,filters,particles,seconds,particles_per_second,"
-    "ball_volume_error,ball_area_error,flatness_l0,face_offset_l0,alignment_spread_l0,closed,pareto_volume,"
-    "pareto_flat\n";
+    "ball_volume_error,ball_area_error,flatness_l0,face_offset_l0,alignment_spread_l0,roughness_l0,"
+    "dambreak_volume_drift,closed,pareto_volume,pareto_flat\n";
 
 void write_outputs(const std::vector<Row>& rows, const fs::path& out, const std::string& machine) {
   ensure_writable_dir(out);
@@ -194,14 +207,42 @@ void write_outputs(const std::vector<Row>& rows, const fs::path& out, const std:
     const auto& s = r.c.s;
     const auto f0 = r.c.label.find("vox=");
     const std::string filters = s.method == Method::LevelSet ? r.c.label.substr(r.c.label.find(' ', f0) + 1) : "";
-    csv += fmt::format("\"{}\",{},{:.4g},{:g},{:g},\"{}\",{},{:.4f},{:.4g},{:.5f},{:.5f},{:.4f},{:.4f},{:.4f},{},{},{}\n",
+    csv += fmt::format("\"{}\",{},{:.4g},{:g},{:g},\"{}\",{},{:.4f},{:.4g},{:.5f},{:.5f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{},{},{}\n",
                        r.c.label, surface::method_name(s.method), s.voxel, s.levelset.radius, s.mc.kernel_radius,
                        filters, r.particles, r.seconds, double(r.particles) / r.seconds, r.q.ball_volume_error,
-                       r.q.ball_area_error, r.q.flatness, r.q.face_offset, r.q.alignment_spread, r.q.closed ? 1 : 0,
-                       r.pareto_volume ? 1 : 0, r.pareto_flat ? 1 : 0);
+                       r.q.ball_area_error, r.q.flatness, r.q.face_offset, r.q.alignment_spread, r.q.roughness,
+                       r.drift, r.q.closed ? 1 : 0, r.pareto_volume ? 1 : 0, r.pareto_flat ? 1 : 0);
   }
   write_file_atomically(out / "surface_study.csv", csv);
   plot(rows, out, machine);
+}
+
+// The fluid particles of every `step`-th frame of a 3D cache (the dam break), one set per frame.
+std::vector<std::vector<Eigen::Vector3f>> load_frames(const fs::path& dir, int step, double& l0) {
+  const Manifest m = read_manifest(dir);
+  if (m.dimension != 3) throw InputError((cache_dir(dir) / "manifest.json").string(), "/dimension", "the study needs a 3D cache");
+  l0 = m.l0;
+  std::vector<std::vector<Eigen::Vector3f>> out;
+  for (std::size_t k = 0; k < m.frames.size(); k += std::size_t(step)) {
+    const ParticleFrame f = read_frame(cache_dir(dir) / m.frames[k].file);
+    std::vector<Eigen::Vector3f> p;
+    for (std::size_t i = 0; i < f.size(); ++i)
+      if (f.material[i] < m.materials.size() && m.materials[f.material[i]].kind == "fluid") p.push_back(f.position[i]);
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+double volume_drift(const SurfaceSettings& s, double l0, const std::vector<std::vector<Eigen::Vector3f>>& frames) {
+  if (frames.empty()) return std::nan("");
+  const surface::Reconstructor rec(s, l0, 3);
+  double v0 = 0.0, worst = 0.0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const double v = surface::enclosed_volume(rec.reconstruct({{"water", frames[k]}})[0].mesh);
+    if (k == 0) v0 = v;
+    else worst = std::max(worst, std::abs(v / v0 - 1.0));
+  }
+  return worst;
 }
 
 // Rows back from a CSV this study wrote (for --replot).
@@ -217,7 +258,7 @@ std::vector<Row> read_csv(const fs::path& file) {
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x.size() >= 2 && x.front() == '"' ? x.substr(1, x.size() - 2) : x);
-    if (f.size() < 17) throw InputError(file.string(), fmt::format("line {}", n), "row has too few columns");
+    if (f.size() < 19) throw InputError(file.string(), fmt::format("line {}", n), "row has too few columns");
     Row r;
     r.c.label = f[0];
     r.c.s.method = f[1] == "mc" ? Method::MarchingCubes : Method::LevelSet;
@@ -229,7 +270,9 @@ std::vector<Row> read_csv(const fs::path& file) {
     r.q.flatness = std::stod(f[11]);
     r.q.face_offset = std::stod(f[12]);
     r.q.alignment_spread = std::stod(f[13]);
-    r.q.closed = f[14] == "1";
+    r.q.roughness = std::stod(f[14]);
+    r.drift = std::stod(f[15]);
+    r.q.closed = f[16] == "1";
     rows.push_back(r);
   }
   return rows;
@@ -246,7 +289,7 @@ std::string load_average() {
 
 void add_study_surface(CLI::App& study, int& exit_code) {
   struct Opts {
-    std::string out = "docs/study", machine, replot;
+    std::string out = "docs/study", machine, replot, cache = "out/dambreak_3d";
     bool quick = false;
     int threads = 2, repeats = 3;
   };
@@ -254,6 +297,8 @@ void add_study_surface(CLI::App& study, int& exit_code) {
   CLI::App* cmd = study.add_subcommand("surface", "surfaces: voxel size x smoothing x method, quality vs time");
   cmd->add_option("-o,--out", o->out, "output folder for CSV, data and chart");
   cmd->add_option("--machine", o->machine, "machine description printed on the chart");
+  cmd->add_option("--cache", o->cache, "3D dam-break run (holds cache/) for the volume drift; from `mpsfx simulate "
+                                       "scenes/dambreak_3d.json -o out/dambreak_3d`; \"\" skips it");
   cmd->add_option("--repeats", o->repeats, "timed runs per configuration (the fastest counts)")->check(CLI::Range(1, 100));
   cmd->add_flag("--quick", o->quick, "one configuration per method (for smoke tests)");
   cmd->add_option("--replot", o->replot, "redraw the chart from a CSV this study wrote, without running");
@@ -265,6 +310,9 @@ void add_study_surface(CLI::App& study, int& exit_code) {
       rows = read_csv(o->replot);
     } else {
       const auto column = surface::jittered_column(kColumn, kL0, 0.1);
+      double cache_l0 = 0.0;
+      std::vector<std::vector<Eigen::Vector3f>> dambreak;
+      if (!o->cache.empty()) dambreak = load_frames(o->cache, 5, cache_l0);
       const auto cfgs = configs(o->quick);
       const std::string load0 = load_average();
       for (std::size_t k = 0; k < cfgs.size(); ++k) {
@@ -273,15 +321,17 @@ void add_study_surface(CLI::App& study, int& exit_code) {
         r.particles = column.size();
         const surface::Reconstructor rec(r.c.s, kL0, 3);
         r.q = surface::measure_quality(rec);
+        if (!dambreak.empty()) r.drift = volume_drift(r.c.s, cache_l0, dambreak);
         r.seconds = 1e300;
         for (int i = 0; i < o->repeats; ++i) {
           const auto t0 = std::chrono::steady_clock::now();
           const auto surf = rec.reconstruct({{"water", column}});
           r.seconds = std::min(r.seconds, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         }
-        std::fprintf(stderr, "[%zu/%zu] %-44s %6.3f s  ball V %.3f %%  flat %.4f  offset %+.4f  align %.4f  rough %.4f l0%s\n",
-                     k + 1, cfgs.size(), r.c.label.c_str(), r.seconds, 100 * r.q.ball_volume_error, r.q.flatness,
-                     r.q.face_offset, r.q.alignment_spread, r.q.roughness, r.q.closed ? "" : "  NOT CLOSED");
+        std::fprintf(stderr, "[%zu/%zu] %-40s %6.3f s  ball V %.3f %%  flat %.4f  offset %+.4f  align %.4f  rough %.4f l0"
+                     "  drift %.2f %%%s\n", k + 1, cfgs.size(), r.c.label.c_str(), r.seconds, 100 * r.q.ball_volume_error,
+                     r.q.flatness, r.q.face_offset, r.q.alignment_spread, r.q.roughness, 100 * r.drift,
+                     r.q.closed ? "" : "  NOT CLOSED");
         rows.push_back(std::move(r));
       }
       if (o->machine.empty())

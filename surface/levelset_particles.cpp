@@ -240,6 +240,14 @@ void offset_steps(Filter& f, double distance, double dx) {
 }
 }  // namespace
 
+double flow_time(const FilterOp& op, double l0, double dx) {
+  switch (op.kind) {
+    case FilterOp::Kind::MeanCurvature: return iterations_for(op.amount, l0, dx, 1.0 / 3.0) * dx * dx / 3.0;
+    case FilterOp::Kind::Laplacian: return iterations_for(op.amount, l0, dx, 1.0 / 6.0) * dx * dx / 6.0;
+    default: return 0.0;
+  }
+}
+
 void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0, Renormalization renorm) {
   if (grid.empty()) return;
   const double dx = grid.voxelSize()[0];

@@ -35,6 +35,10 @@ FloatGrid::Ptr to_signed_distance(const FloatGrid& approx);
 // convention): a sphere obeys R^2 = R0^2 - 2 t.
 void apply_filters(FloatGrid& grid, const std::vector<FilterOp>& ops, double l0,
                    Renormalization renorm = Renormalization::FirstOrder);
+// The flow time (m^2) a mean_curvature or laplacian op really advances on a grid of voxel dx: whole filter
+// iterations of dt = dx^2/3 (mean curvature) or dx^2/6 (Laplacian), the nearest count to the time asked, at
+// least one. 0 for the other ops.
+double flow_time(const FilterOp& op, double l0, double dx);
 // Moves the zero level set by `distance` (m) along the outward normal (negative: inward).
 void dilate_level_set(FloatGrid& grid, double distance, Renormalization renorm = Renormalization::FirstOrder);
 

@@ -26,11 +26,14 @@ std::string filter_name(FilterOp::Kind k) {
 }
 
 std::vector<FilterOp> LevelSetSettings::default_filters() {
-  // Spheres of 1.5 l0 already overlap enough to leave only shallow dimples between neighbours; one short
-  // mean-curvature flow removes them. A dilate/erode closing around it (the earlier default, with spheres of
-  // l0) bought nothing on the chart and cost two band rebuilds. Chosen with radius 1.5 and voxel 0.6 by the
-  // quality/time chart (docs/surface.md, `mpsfx study surface`).
-  return {{FilterOp::Kind::MeanCurvature, 1.0 / 6.0}};
+  // A short mean-curvature flow (t = l0^2/4: two filter steps at the default voxel) removes the dimples between
+  // neighbouring spheres of l0 and most of a lattice's moire at that voxel. Chosen by the quality/time chart and
+  // the dam-break volume drift (docs/surface.md, `mpsfx study surface`): one step (l0^2/6) leaves a ball's
+  // surface bumpy (0.09 l0 from the converged one) and a lattice top 0.056 l0 rough; three (l0^2/3) flatten
+  // further but round edges and shrink drops and bubbles more (a 12 x 8 x 10 block 6% small); the earlier
+  // default, a dilate/erode closing around the flow, grew splashing fluid by 9% (closing fills the gaps between
+  // drops), and larger spheres (1.5 l0) by 14%.
+  return {{FilterOp::Kind::MeanCurvature, 0.25}};
 }
 
 SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
@@ -43,7 +46,7 @@ SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
   s.calibrate = p.boolean("calibrate", true);
 
   const Params ls = p.child_or_empty("levelset");
-  s.levelset.radius = ls.number("radius", 1.5, Range{0.87, 8.0, false, false});
+  s.levelset.radius = ls.number("radius", 1.0, Range{0.87, 8.0, false, false});
   s.levelset.adaptivity = ls.number("adaptivity", 0.0, Range::closed(0.0, 1.0));
   s.levelset.renormalization = ls.choice("renormalization", "first_order", {"first_order", "weno5"}) == "weno5"
                                    ? Renormalization::Weno5

@@ -29,7 +29,7 @@ std::string filter_name(FilterOp::Kind k);
 enum class Renormalization { FirstOrder, Weno5 };
 
 struct LevelSetSettings {
-  double radius = 1.5;       // particle sphere radius, l0 (>= 0.87 so a lattice's spheres overlap)
+  double radius = 1.0;       // particle sphere radius, l0 (>= 0.87 so a lattice's spheres overlap)
   std::vector<FilterOp> filters = default_filters();
   Renormalization renormalization = Renormalization::FirstOrder;
   double adaptivity = 0.0;   // openvdb::tools::volumeToMesh adaptivity in [0, 1]; 0 = uniform quads
@@ -44,9 +44,9 @@ struct SurfaceSettings {
   Method method = Method::LevelSet;
   // Voxel size, l0. Not 0.5: a voxel that divides l0 (1/2, 1/3, 1/4) lines the voxels up with a lattice of
   // particles (every simulation's first frame, water at rest), so the lattice's bumps, l0 apart, alias
-  // coherently over a whole face and its height depends on where the lattice sits: up to 0.08 l0 for the
-  // levelset method at 0.5 (the chart's alignment spread). At 0.6 (5 voxels per 3 l0) the phases differ
-  // from voxel to voxel and average out (0.010 l0), at less cost than 0.5.
+  // coherently over a whole face and its height depends on where the lattice sits: by 0.08 l0 for the
+  // levelset method at 0.5 with the earlier filters (the chart's alignment spread). At 0.6 (5 voxels per 3 l0)
+  // the phases differ from voxel to voxel and average out (0.016 l0), at less cost than 0.5.
   double voxel = 0.6;
   double slab_depth = 0.0;         // 2D caches: slab depth, m (0 = 20 l0)
   double solid_thickness = 0.0;    // wall thickness of emitted tanks, m (0 = 2 l0)

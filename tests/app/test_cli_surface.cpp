@@ -124,6 +124,7 @@ TEST_F(CliSurface, BothMethodsWriteMeshesLevelSetsAndSolids) {
   for (const std::string method : {"mc", "levelset"}) {
     const RunResult r = mpsfx("surface " + dir.string() + " --method " + method + " --threads 2");
     ASSERT_EQ(r.status, 0) << r.err;
+    std::vector<double> volumes;
     // The bubble is gone in frame 2: a warning naming the frame and the material, and an empty mesh.
     EXPECT_NE(r.err.find("frame 2"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("material 'air' has no particles"), std::string::npos) << r.err;
@@ -141,9 +142,11 @@ TEST_F(CliSurface, BothMethodsWriteMeshesLevelSetsAndSolids) {
       } else {
         EXPECT_TRUE(air.mesh.empty());
       }
-      // Water plus air fill the 12 x 8 x 10 block, less its rounded edges.
+      // Water plus air fill the 12 x 8 x 10 block, less its rounded edges: 120 l0 of edges on 960 l0^3
+      // (measured: levelset 4.8-5.0% short, its curvature flow rounds edges; mc 2.0-2.2%).
       const double v = enclosed_volume(water.mesh) + enclosed_volume(air.mesh);
-      EXPECT_NEAR(v / (12 * 8 * 10 * l0 * l0 * l0), 1.0, 0.05) << method << " frame " << k;
+      EXPECT_NEAR(v / (12 * 8 * 10 * l0 * l0 * l0), 1.0, method == "levelset" ? 0.06 : 0.03) << method << " frame " << k;
+      volumes.push_back(v);
       // Level sets: named after the material, class level set, voxel 0.6 l0 (the default).
       for (const char* mat : {"water", "air"}) {
         const FloatGrid::Ptr g = read_level_set(dir / "levelset" / (name(mat) + ".vdb"));
@@ -157,6 +160,9 @@ TEST_F(CliSurface, BothMethodsWriteMeshesLevelSetsAndSolids) {
       EXPECT_TRUE(check_topology(weld_vertices(tank.mesh, 1e-7f)).closed_manifold());
       EXPECT_FALSE(fs::exists(dir / "mesh" / (name("tank") + ".ply")));
     }
+    // The frames differ only by where the lattice sits (0.2 l0 apart vertically): their volumes must agree
+    // (measured: within 0.2%). With the earlier defaults (voxel 0.5 l0) the aligned frame came out 1.6% smaller.
+    for (double v : volumes) EXPECT_NEAR(v / volumes[0], 1.0, 0.005) << method;
     expect_no_temporaries();
   }
 }
@@ -247,9 +253,8 @@ TEST_F(CliSurface, SceneKeysAndFlagsAreChecked) {
   r = mpsfx("surface " + dir.string() + " --method blobs");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("--method"), std::string::npos) << r.err;
-  // The level-set rasterizer needs spheres of 1.5 voxels: radius 1.5 l0 (the default) at a voxel of 1.2 l0
-  // is 1.25.
-  r = mpsfx("surface " + dir.string() + " --method levelset --voxel 1.2 --frames 0");
+  // The level-set rasterizer needs spheres of 1.5 voxels: radius l0 (the default) at a voxel of 0.8 l0 is 1.25.
+  r = mpsfx("surface " + dir.string() + " --method levelset --voxel 0.8 --frames 0");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("1.5 voxels"), std::string::npos) << r.err;
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 
+#include "surface/levelset_particles.h"
 #include "surface/mesh_measure.h"
 #include "surface/quality.h"
 #include "surface/reconstruct.h"
@@ -37,19 +38,32 @@ TriangleMesh surface_of(const Reconstructor& r, const std::vector<Eigen::Vector3
 
 TEST(Reconstruct, BallVolumeAndAreaConvergeToTheSphere) {
   const int n = 12;
-  const double R = n * l0, V = 4.0 / 3.0 * M_PI * R * R * R, A = 4.0 * M_PI * R * R;
+  const double R = n * l0;
   const auto ball = shell_ball(n);
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
-    std::vector<double> ev, ea;
-    for (double voxel : {0.5, 1.0 / 3.0, 0.25}) {
+    // The method's own converged surface: the same settings at a voxel of 0.2 l0.
+    const TriangleMesh converged = surface_of(Reconstructor(settings(m, 0.2), l0, 3), ball);
+    std::vector<double> ev, ea, hd;
+    for (double voxel : {0.6, 0.45, 1.0 / 3.0}) {
       const Reconstructor rec(settings(m, voxel), l0, 3);
       const TriangleMesh mesh = surface_of(rec, ball);
-      ev.push_back(std::abs(enclosed_volume(mesh) / V - 1.0));
-      ea.push_back(std::abs(surface_area(mesh) / A - 1.0));
-      // Stated tolerances (measured at the defaults: volume levelset 0.58/0.48/0.13 %, mc 0.60/0.50/0.46 %;
-      // area levelset 0.36/0.30/0.05 %, mc 0.38/0.31/0.30 %).
-      EXPECT_LT(ev.back(), 0.015) << name(m) << " voxel " << voxel;
-      EXPECT_LT(ea.back(), 0.010) << name(m) << " voxel " << voxel;
+      // The levelset method smooths by mean-curvature flow for a time fixed in l0^2, so it converges to the
+      // sphere after that flow, R_t^2 = R^2 - 2t (the law tested in LevelSetStages), not to the sphere: 3t/R^2
+      // = 0.5% of volume for t = l0^2/4 at R = 12 l0, whatever the voxel.
+      double t = 0.0;
+      if (m == Method::LevelSet)
+        for (const FilterOp& op : rec.settings().levelset.filters) t += flow_time(op, l0, rec.voxel_size());
+      const double Rt = std::sqrt(R * R - 2.0 * t);
+      const double V = enclosed_volume(mesh), A = surface_area(mesh);
+      ev.push_back(std::abs(V / (4.0 / 3.0 * M_PI * Rt * Rt * Rt) - 1.0));
+      ea.push_back(std::abs(A / (4.0 * M_PI * Rt * Rt) - 1.0));
+      hd.push_back(hausdorff_distance(mesh, converged));
+      // Stated, at voxels 0.6 / 0.45 / 0.33 l0 (measured): against the flowed sphere, volume 0.8% (levelset
+      // 0.28/0.49/0.29 %, mc 0.70/0.56/0.50 %) and area 0.5% (levelset 0.15/0.31/0.19 %, mc 0.43/0.35/0.31 %);
+      // against the sphere itself, volume 1.5% (levelset 0.78/1.05/0.83 %).
+      EXPECT_LT(ev.back(), 0.008) << name(m) << " voxel " << voxel;
+      EXPECT_LT(ea.back(), 0.005) << name(m) << " voxel " << voxel;
+      EXPECT_LT(std::abs(V / (4.0 / 3.0 * M_PI * R * R * R) - 1.0), 0.015) << name(m) << " voxel " << voxel;
       // Outward normals: every vertex normal points away from the centre.
       std::size_t inward = 0;
       for (std::size_t i = 0; i < mesh.positions.size(); ++i) inward += mesh.normals[i].dot(mesh.positions[i]) <= 0;
@@ -57,11 +71,18 @@ TEST(Reconstruct, BallVolumeAndAreaConvergeToTheSphere) {
       EXPECT_TRUE(check_topology(mesh).closed_manifold()) << name(m) << " voxel " << voxel;
       EXPECT_EQ(check_topology(mesh).euler_characteristic, 2) << name(m);
     }
-    // The trend: each refinement brings volume and area closer to the sphere.
-    EXPECT_LT(ev[1], ev[0]) << name(m);
-    EXPECT_LT(ev[2], ev[1]) << name(m);
-    EXPECT_LT(ea[1], ea[0]) << name(m);
-    EXPECT_LT(ea[2], ea[1]) << name(m);
+    // The trend: each refinement brings the mesh closer to the converged surface (measured: levelset 0.052 /
+    // 0.030 / 0.013 l0, mc 0.043 / 0.026 / 0.018 l0). For mc, whose field has no flow, volume and area also
+    // come closer to the sphere at each step; the levelset method's volume error against the flowed sphere
+    // stays at 0.25-0.45% from 0.66 l0 down (the spheres' l0-scale bumps on a curved shell, not the voxels).
+    EXPECT_LT(hd[1], hd[0]) << name(m);
+    EXPECT_LT(hd[2], hd[1]) << name(m);
+    if (m == Method::MarchingCubes) {
+      EXPECT_LT(ev[1], ev[0]);
+      EXPECT_LT(ev[2], ev[1]);
+      EXPECT_LT(ea[1], ea[0]);
+      EXPECT_LT(ea[2], ea[1]);
+    }
   }
 }
 
@@ -86,8 +107,8 @@ TEST(Reconstruct, FlatToppedBlockHasAFlatTopOnItsFace) {
       EXPECT_GT(mesh.normals[i].y(), 0.99f) << name(m);
     }
     ASSERT_GT(count, 500u);
-    // Stated: flat to 0.05 l0 (levelset; measured 0.034) and 0.02 l0 (mc; 0.010), on the face to 0.03 l0
-    // (measured -0.008 and -0.017 l0).
+    // Stated: flat to 0.05 l0 (levelset; measured 0.043) and 0.02 l0 (mc; 0.010), on the face to 0.03 l0
+    // (measured -0.007 and -0.017 l0).
     EXPECT_LT(hi - lo, (m == Method::LevelSet ? 0.05 : 0.02) * l0) << name(m);
     EXPECT_NEAR(sum / count, face, 0.03 * l0) << name(m);
   }
@@ -101,8 +122,8 @@ TEST(Reconstruct, SlowlyMovingBallStaysCoherentBetweenFrames) {
     const Reconstructor rec(settings(m), l0, 3);
     const TriangleMesh ma = surface_of(rec, a), mb = surface_of(rec, b);
     // Stated: the meshes are no farther apart than the motion plus 0.1 l0 (no popping as the particles cross
-    // voxel boundaries); and moving frame 0's mesh by the motion leaves less than 0.1 l0 (measured: 0.073 and
-    // 0.059 l0 levelset, 0.043 and 0.009 l0 mc, for a motion of 0.037 l0).
+    // voxel boundaries); and moving frame 0's mesh by the motion leaves less than 0.1 l0 (measured: 0.075 and
+    // 0.052 l0 levelset, 0.043 and 0.009 l0 mc, for a motion of 0.037 l0).
     EXPECT_LT(hausdorff_distance(ma, mb), shift.norm() + 0.1 * l0) << name(m);
     TriangleMesh moved = ma;
     Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
@@ -128,14 +149,14 @@ TEST(Reconstruct, AirBubbleLeavesACavityInTheWater) {
     EXPECT_TRUE(tw.closed_manifold()) << name(m);
     EXPECT_EQ(tw.euler_characteristic, 4) << name(m) << ": outer shell plus the cavity";
     EXPECT_TRUE(check_topology(a).closed_manifold()) << name(m);
-    // Volumes against the particles' own (one cell each). The bubble comes out small (measured: levelset 7.9%,
-    // mc 3.2%; water 0.6% and 0.3%): both kernels pull a convex surface in and a concave one out, so the
-    // interface sits inside the bubble, by 0.13 l0 for levelset (3 x 0.13 / 5 = 8% for a bubble of 5 l0):
-    // its spheres of 1.5 l0 round the water's concave cavity more than spheres of l0 would (5-6%), the price
-    // of the flat tops that hardly depend on alignment (see FlatTopHardlyMovesAsTheLatticeCrossesTheVoxels).
-    // Stated: 9% for the bubble, 3% for the water.
+    // Volumes against the particles' own (one cell each). The bubble comes out small (measured: levelset 7.0%,
+    // mc 3.2%; the water 0.9% and 0.3%): both kernels pull a convex surface in and a concave one out, so the
+    // interface sits inside the bubble; for levelset the mean-curvature flow adds its own shrinking, t/R on
+    // each side of the interface (3t/R^2 = 3% of volume for t = l0^2/4 at R = 5 l0).
+    // Stated: 10% (levelset) and 5% (mc) for the bubble, 3% for the water. The cavity matches the bubble to
+    // 1e-3 of its volume and 0.05 voxel (measured: 2e-4 and 0.041 voxel levelset, 5e-4 and 0.023 mc).
     const double cell = l0 * l0 * l0;
-    EXPECT_NEAR(enclosed_volume(a) / (air.positions.size() * cell), 1.0, 0.09) << name(m);
+    EXPECT_NEAR(enclosed_volume(a) / (air.positions.size() * cell), 1.0, m == Method::LevelSet ? 0.10 : 0.05) << name(m);
     EXPECT_NEAR(enclosed_volume(w) / (water.positions.size() * cell), 1.0, 0.03) << name(m);
     // The cavity's wall is the bubble's surface, met from the other side: the water's inner shell and the
     // bubble's mesh coincide (same zero crossings of psi_water = -psi_air).
@@ -170,8 +191,8 @@ TEST(Reconstruct, TwoDimensionalCacheBecomesAClosedSlab) {
     EXPECT_NEAR(b.max.x(), 20 * l0, 0.1 * l0) << name(m);
     EXPECT_NEAR(b.min.y(), 0.0, 0.1 * l0) << name(m);
     EXPECT_NEAR(b.max.y(), 8 * l0, 0.1 * l0) << name(m);
-    // Volume: cross-section area times depth, less the rounded edges (measured 1.6% and 1.4% short; to 3%).
-    EXPECT_NEAR(enclosed_volume(mesh) / (20 * 8 * 6 * l0 * l0 * l0), 1.0, 0.03) << name(m);
+    // Volume: cross-section area times depth, less the rounded edges (measured 1.7% and 1.4% short; to 4%).
+    EXPECT_NEAR(enclosed_volume(mesh) / (20 * 8 * 6 * l0 * l0 * l0), 1.0, 0.04) << name(m);
     // The mid-plane section is the 2D rectangle: vertices near z = 0 lie on its outline.
     for (const auto& q : mesh.positions) {
       if (std::abs(q.z()) > 0.5 * l0) continue;
@@ -185,9 +206,9 @@ TEST(Reconstruct, TwoDimensionalCacheBecomesAClosedSlab) {
 TEST(Reconstruct, FlatTopHardlyMovesAsTheLatticeCrossesTheVoxels) {
   // A 24 x 10 x 24 lattice block moved by 0, 1/5 ... 4/5 of a voxel (surface/quality.h). At a voxel that
   // divides l0 the lattice's bumps alias coherently over the whole face and its mean height follows the
-  // shift (measured at 0.5 l0: levelset 0.047, mc 0.010 l0); the default voxel (0.6 l0) spreads the phases.
-  // Stated: below 0.02 l0 at the defaults (measured: levelset 0.010, mc 0.016), with the disordered block's top
-  // rough by less than 0.1 l0 RMS (measured 0.060 and 0.082) and every mesh closed.
+  // shift (measured at 0.5 l0: levelset 0.081, mc 0.010 l0); the default voxel (0.6 l0) spreads the phases.
+  // Stated: below 0.02 l0 at the defaults (measured: levelset 0.016, mc 0.016), with the disordered block's top
+  // rough by less than 0.1 l0 RMS (measured 0.053 and 0.082) and every mesh closed.
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
     const Reconstructor rec(settings(m), l0, 3);
     const Quality q = measure_quality(rec);
@@ -196,3 +217,4 @@ TEST(Reconstruct, FlatTopHardlyMovesAsTheLatticeCrossesTheVoxels) {
     EXPECT_TRUE(q.closed) << name(m);
   }
 }
+

@@ -131,10 +131,10 @@ TEST(SurfaceSettings, DefaultsAndEveryKey) {
   EXPECT_DOUBLE_EQ(d.voxel, 0.6);
   EXPECT_DOUBLE_EQ(d.slab_depth, 20 * l0);
   EXPECT_DOUBLE_EQ(d.solid_thickness, 2 * l0);
-  EXPECT_DOUBLE_EQ(d.levelset.radius, 1.5);
+  EXPECT_DOUBLE_EQ(d.levelset.radius, 1.0);
   ASSERT_EQ(d.levelset.filters.size(), 1u);
   EXPECT_EQ(d.levelset.filters[0].kind, FilterOp::Kind::MeanCurvature);
-  EXPECT_DOUBLE_EQ(d.levelset.filters[0].amount, 1.0 / 6.0);
+  EXPECT_DOUBLE_EQ(d.levelset.filters[0].amount, 0.25);
   EXPECT_DOUBLE_EQ(d.mc.kernel_radius, 1.5);
 
   const SurfaceSettings s = SurfaceSettings::from_params(P(R"({"method": "mc", "voxel": 0.3, "slab_depth": 0.5,
