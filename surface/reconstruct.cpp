@@ -74,10 +74,12 @@ CalibrationBlock calibration_block(const SurfaceSettings& s, double l0) {
   return {half, 2 * half, half + 2};
 }
 
-// Peak bytes per voxel of the volume a material's grids span, measured with bench_surface's 1M-particle column
-// (peak resident set / voxels of the estimate; docs/surface.md): levelset: the buried-voxel masks over the
-// volume and, briefly, float leaves over it before they collapse into tiles; mc: the field over the volume and
-// its support, the Marching Cubes vertex indices and masks, and the mesh.
+// Peak bytes per voxel of the volume a material's grids span: levelset: the buried-voxel masks over the volume
+// and, briefly, float leaves over it before they collapse into tiles; mc: the field over the volume and its
+// support, the Marching Cubes vertex indices and masks, and the mesh. Fitted to bench_surface's 1M-particle
+// column: the estimate is within 10% of the measured peak resident set less the process's own (levelset 106 /
+// 146 MB measured against 105 / 135 estimated at 0.6 / 0.5 l0; mc 160 / 251 against 171 / 247); for frames of
+// ~100k particles it is up to 2x low (fixed costs), which the 75% default limit absorbs.
 double bytes_per_voxel(Method m) { return m == Method::MarchingCubes ? 18.0 : 6.5; }
 }  // namespace
 
