@@ -79,7 +79,7 @@ CalibrationBlock calibration_block(const SurfaceSettings& s, double l0) {
 // support, the Marching Cubes vertex indices and masks, and the mesh. Fitted to bench_surface's 1M-particle
 // column: the estimate is within 10% of the measured peak resident set less the process's own (levelset 106 /
 // 146 MB measured against 105 / 135 estimated at 0.6 / 0.5 l0; mc 160 / 251 against 171 / 247); for frames of
-// ~100k particles it is up to 2x low (fixed costs), which the 75% default limit absorbs.
+// ~100k particles it is 2-2.3x low (29 against 13 MB levelset, 41 against 21 mc: fixed costs of tens of MB).
 double bytes_per_voxel(Method m) { return m == Method::MarchingCubes ? 18.0 : 6.5; }
 }  // namespace
 
