@@ -1,6 +1,6 @@
 set terminal pngcairo size 1500,2000 font ',10' noenhanced
 set output 'surface_study.png'
-set multiplot layout 3,1 title "Surfaces: quality vs time to surface a 100k-particle column (2 threads, load average 2.97 -> 4.73)"
+set multiplot layout 3,1 title "Surfaces: quality vs time to surface a 100k-particle column (2 threads, load average 1.49 -> 2.00)"
 set logscale xy
 set grid
 set key top right
