@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -257,4 +258,25 @@ TEST_F(CliSurface, SceneKeysAndFlagsAreChecked) {
   r = mpsfx("surface " + dir.string() + " --method levelset --voxel 0.8 --frames 0");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("1.5 voxels"), std::string::npos) << r.err;
+}
+
+TEST_F(CliSurface, StudyQuickWritesTheCsvAndRedrawsIt) {
+  // One configuration per method, without the dam-break cache: the CSV holds both, with their measures.
+  const fs::path out = dir / "study";
+  RunResult r = mpsfx("study surface --quick --repeats 1 --cache \"\" -o " + out.string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream in(out / "surface_study.csv");
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("label,method,voxel_l0,", 0), 0u) << header;
+  std::vector<std::string> rows;
+  while (std::getline(in, line))
+    if (!line.empty()) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_NE(rows[0].find(",levelset,0.6,"), std::string::npos) << rows[0];
+  EXPECT_NE(rows[1].find(",mc,0.6,"), std::string::npos) << rows[1];
+  for (const auto& row : rows) EXPECT_NE(row.find(",nan,1,"), std::string::npos) << row;  // no drift; closed
+  r = mpsfx("study surface --replot " + (out / "surface_study.csv").string() + " -o " + out.string());
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "surface_study.gp"));
 }
