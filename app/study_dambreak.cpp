@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "app/cli_common.h"
+#include "app/study_common.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/params.h"
@@ -72,24 +73,12 @@ SceneSpec make_scene(const nlohmann::json& base, const std::string& file, const 
   return s;
 }
 
-// Non-dominated rows for (wall time, metric): no other row is at least as cheap and as accurate, and better in one.
-template <class Metric, class Flag>
-void mark_pareto(std::vector<Row>& rows, Metric metric, Flag flag) {
-  for (auto& r : rows) {
-    if (r.m.diverged) continue;
-    flag(r) = true;
-    for (const auto& o : rows) {
-      if (&o == &r || o.m.diverged) continue;
-      const bool no_worse = o.m.stats.wall_seconds <= r.m.stats.wall_seconds && metric(o) <= metric(r);
-      const bool better = o.m.stats.wall_seconds < r.m.stats.wall_seconds || metric(o) < metric(r);
-      if (no_worse && better) { flag(r) = false; break; }
-    }
-  }
-}
-
-void mark_pareto(std::vector<Row>& rows) {
-  mark_pareto(rows, [](const Row& r) { return r.m.front_rms; }, [](Row& r) -> bool& { return r.pareto; });
-  mark_pareto(rows, [](const Row& r) { return r.m.front_rms_shifted; },
+void mark_fronts(std::vector<Row>& rows) {
+  // Non-dominated rows for (wall time, metric) among the runs that did not diverge.
+  auto in = [](const Row& r) { return !r.m.diverged; };
+  auto cost = [](const Row& r) { return r.m.stats.wall_seconds; };
+  mark_pareto(rows, in, cost, [](const Row& r) { return r.m.front_rms; }, [](Row& r) -> bool& { return r.pareto; });
+  mark_pareto(rows, in, cost, [](const Row& r) { return r.m.front_rms_shifted; },
               [](Row& r) -> bool& { return r.pareto_shifted; });
 }
 
@@ -128,10 +117,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
       "     'dambreak_study_pareto_shifted.dat' using 1:2 with linespoints lw 2 pt 6 ps 2 title 'Pareto front'\n"
       "unset multiplot\n",
       machine);
-  write_file_atomically(out / "dambreak_study.gp", gp);
-  const std::string cmd = fmt::format("cd '{}' && gnuplot dambreak_study.gp 2>&1", out.string());
-  if (std::system(cmd.c_str()) != 0)
-    std::fprintf(stderr, "study: gnuplot failed or is missing; CSV written, chart not drawn\n");
+  draw_chart(out, "dambreak_study.gp", gp);
 }
 
 // Rows back from a CSV this study wrote (for --replot).
@@ -201,7 +187,7 @@ void add_study_dambreak(CLI::App& study, int& exit_code) {
     const auto limit = limit_threads(o->threads);
     if (!o->replot.empty()) {
       auto rows = read_csv(o->replot);
-      mark_pareto(rows);
+      mark_fronts(rows);
       plot(rows, o->out, o->machine);
       exit_code = 0;
       return;
@@ -222,7 +208,7 @@ void add_study_dambreak(CLI::App& study, int& exit_code) {
                    r.m.diverged ? "  DIVERGED" : "");
       rows.push_back(std::move(r));
     }
-    mark_pareto(rows);
+    mark_fronts(rows);
     write_outputs(rows, o->out, o->machine);
     std::printf("study written to %s (dambreak_study.csv, dambreak_study.png)\n", o->out.c_str());
     exit_code = 0;

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "app/cli_common.h"
+#include "app/study_common.h"
 #include "sim/cache/cache.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
@@ -113,29 +114,15 @@ std::vector<Config> configs(bool quick) {
   return out;
 }
 
-// Non-dominated rows for (seconds, metric).
-template <class Metric, class Flag>
-void mark_pareto(std::vector<Row>& rows, Method m, Metric metric, Flag flag) {
-  for (auto& r : rows) {
-    if (r.c.s.method != m) continue;
-    flag(r) = true;
-    for (const auto& o : rows) {
-      if (&o == &r || o.c.s.method != m) continue;
-      const bool no_worse = o.seconds <= r.seconds && metric(o) <= metric(r);
-      const bool better = o.seconds < r.seconds || metric(o) < metric(r);
-      if (no_worse && better) {
-        flag(r) = false;
-        break;
-      }
-    }
-  }
-}
-
-void mark_pareto(std::vector<Row>& rows) {
+void mark_fronts(std::vector<Row>& rows) {
+  // Non-dominated rows for (seconds, metric), per method.
+  auto cost = [](const Row& r) { return r.seconds; };
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
-    mark_pareto(rows, m, [](const Row& r) { return r.q.ball_volume_error; }, [](Row& r) -> bool& { return r.pareto_volume; });
+    auto in = [m](const Row& r) { return r.c.s.method == m; };
+    mark_pareto(rows, in, cost, [](const Row& r) { return r.q.ball_volume_error; },
+                [](Row& r) -> bool& { return r.pareto_volume; });
     // Flatness and the wobble as the lattice crosses the voxels are both "bumps of a flat top".
-    mark_pareto(rows, m, [](const Row& r) { return std::max(r.q.flatness, r.q.alignment_spread); },
+    mark_pareto(rows, in, cost, [](const Row& r) { return std::max(r.q.flatness, r.q.alignment_spread); },
                 [](Row& r) -> bool& { return r.pareto_flat; });
   }
 }
@@ -189,10 +176,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
       "     '' using 1:($6>0?$6:1/0):5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle\n"
       "unset multiplot\n",
       machine);
-  write_file_atomically(out / "surface_study.gp", gp);
-  const std::string cmd = fmt::format("cd '{}' && gnuplot surface_study.gp 2>&1", out.string());
-  if (std::system(cmd.c_str()) != 0)
-    std::fprintf(stderr, "study: gnuplot failed or is missing; CSV written, chart not drawn\n");
+  draw_chart(out, "surface_study.gp", gp);
 }
 
 const char* kHeader =
@@ -337,7 +321,7 @@ void add_study_surface(CLI::App& study, int& exit_code) {
       if (o->machine.empty())
         o->machine = fmt::format("{} threads, load average {} -> {}", o->threads, load0, load_average());
     }
-    mark_pareto(rows);
+    mark_fronts(rows);
     write_outputs(rows, o->out, o->machine);
     std::printf("study written to %s (surface_study.csv, surface_study.png)\n", o->out.c_str());
     exit_code = 0;
