@@ -278,6 +278,10 @@ void MpsSolver<D>::assemble_ppe(double dt) {
       unknown_[i] = static_cast<int>(row_particle_.size());
       row_particle_.push_back(static_cast<std::uint32_t>(i));
     }
+  if (projection()) {
+    assemble_projection(dt);
+    return;
+  }
   const std::size_t m = row_particle_.size();
   const double re2 = cl_.re * cl_.re;
   double rho_ref = 0.0;
@@ -366,6 +370,10 @@ SolveStats MpsSolver<D>::solve_ppe() {
 
 template <int D>
 void MpsSolver<D>::correct(double dt) {
+  if (projection()) {
+    correct_projection(dt);
+    return;
+  }
   dv_.assign(p_.size(), Vec::Zero());
   parallel_over(p_.size(), [&](std::size_t i) {
     if (!is_fluid(i)) return;
@@ -380,6 +388,39 @@ void MpsSolver<D>::correct(double dt) {
     if (!is_fluid(i)) return;
     p_.v[i] += dv_[i];
     p_.x[i] += dt * dv_[i];
+  });
+}
+
+// Fickian particle shifting (Xu, Stansby & Laurence 2009, J. Comput. Phys. 228:6703; Lind et al. 2012,
+// J. Comput. Phys. 231:1499): dx_i = -C l0^2 grad(n)_i / n0, grad(n)_i = sum_j re (x_j - x_i) / r^3 (the
+// derivative of w = re/r - 1), at most 0.1 l0 per step. A position change only, the same for every density: it
+// spreads particles that the projection lets close up (gas particles, whose small mass makes their
+// divergence-free jitter large, pair up to 0.01 l0 without it) and is zero on a regular lattice. Particles on or
+// next to the free surface are not shifted (grad n there points into the liquid and would push them out).
+template <int D>
+void MpsSolver<D>::shift_particles() {
+  if (s_.shifting <= 0) return;
+  const double re = cn_.re, re2 = re * re, cap = 0.1 * l0_, k = s_.shifting * l0_ * l0_ / cn_.n0;
+  dv_.assign(p_.size(), Vec::Zero());
+  parallel_over(p_.size(), [&](std::size_t i) {
+    if (!is_fluid(i) || exposed_[i]) return;
+    Vec g = Vec::Zero();
+    for (auto q = nl_.begin(i); q < nl_.end(i); ++q) {
+      const auto j = nl_.index[q];
+      const Vec d = p_.x[j] - p_.x[i];
+      const double r2 = d.squaredNorm();
+      if (r2 >= re2) continue;
+      if (exposed_[j] && is_fluid(j)) return;
+      const double r = std::max(std::sqrt(r2), 0.05 * l0_);
+      g += (re / (r * r * r)) * d;
+    }
+    Vec dx = -k * g;
+    const double len = dx.norm();
+    if (len > cap) dx *= cap / len;
+    dv_[i] = dx;
+  });
+  parallel_over(p_.size(), [&](std::size_t i) {
+    if (is_fluid(i)) p_.x[i] += dv_[i];
   });
 }
 
@@ -468,7 +509,7 @@ StepStats MpsSolver<D>::step(double dt) {
   st.t_density = since(t);
 
   if (multi_density_ && s_.ppe_density == SolverSettings::PpeDensity::PairMean)
-    smoothed_density<D>(p_, mats_, need_, nl_, cn_.re, rho_s_);
+    smoothed_density<D>(p_, mats_, need_, nl_, cn_.re, rho_s_, s_.density_smoothing_self);
   t = Clock::now();
   assemble_ppe(dt);
   st.t_assembly = since(t);
@@ -486,6 +527,7 @@ StepStats MpsSolver<D>::step(double dt) {
 
   t = Clock::now();
   correct(dt);
+  shift_particles();
   st.guarded = apply_wall_guards();
   check(dt);
   st.t_correct = since(t);

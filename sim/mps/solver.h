@@ -52,6 +52,15 @@ struct SolverSettings {
   // left unchanged (each particle's own density), the baseline that fails at large density ratios.
   enum class PpeDensity { PairMean, Own };
   PpeDensity ppe_density = PpeDensity::PairMean;
+  // "laplacian": the MPS Laplacian PPE (Koshizuka & Oka 1996) and the p_j - p_min gradient. "projection": the exact
+  // projection D M^-1 D^T p = (s - D u*)/dt with the MPS divergence D and the momentum-conserving gradient -D^T
+  // (sim/mps/projection.cpp); there ppe_density pair_mean means M holds the interface-smoothed densities.
+  enum class PpeOperator { Laplacian, Projection };
+  PpeOperator ppe_operator = PpeOperator::Laplacian;
+  double shifting = 0.0;  // C of the Fickian particle shift (solver.cpp shift_particles); 0 = off  // eps: projection matrix + eps x the Laplacian PPE matrix
+  // Interface density smoothing (two_phase.h, pair_mean only): a particle's own density weighs like this many
+  // nearest neighbours.
+  double density_smoothing_self = 1.0;
 };
 
 struct MaterialProps {
@@ -170,6 +179,10 @@ private:
   void remove_and_reorder();
   void collisions(double dt);
   void correct(double dt);
+  void assemble_projection(double dt);  // ppe_operator = projection (sim/mps/projection.cpp)
+  void correct_projection(double dt);
+  void shift_particles();
+  bool projection() const { return s_.ppe_operator == SolverSettings::PpeOperator::Projection; }
   void pin_isolated_clusters();
   void check(double dt) const;
   std::size_t apply_wall_guards();
@@ -203,6 +216,10 @@ private:
   SparseMatrix A_;
   Eigen::VectorXd b_, x_;
   std::vector<Vec> dv_;
+  // Projection: divergence matrix (PPE rows x D * fluid particles), 1/rho per velocity component, u*.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> div_;
+  Eigen::VectorXd minv_, ustar_;
+  std::vector<int> vel_index_;
 };
 
 }  // namespace mpsfx::mps

@@ -126,8 +126,11 @@ double curvature_from_fraction(int dim, double re, double fraction) {
 // pressure gradient uses the pair density, two_phase.h). Which particles count:
 //  - atmosphere interface (free-surface liquid, few particles of any kind around): n_st counts liquid, gas and walls, so over a water
 //    screen the air below counts as fluid and the force on the screen faces into it;
-//  - liquid-gas interface (liquid with gas within re and few liquid particles around): n_st counts liquid and
-//    walls only.
+//  - liquid-gas interface (liquid with a gas particle within 1.5 l0: the first liquid layer): n_st counts liquid
+//    and walls only. Not the count threshold of the atmosphere interface: around a bubble the liquid wraps the
+//    interface particle (concave side), its count is above the flat-surface threshold for R below ~3 r_st, and
+//    selecting by the count left a 4.4 l0 bubble with no tension at all (measured: Laplace jump 0 +- 3 Pa
+//    instead of sigma/R = 16.5 Pa).
 // Walls count as fluid (a wetting wall: no tension pulls the liquid off it).
 template <int D>
 SurfaceTension_Nomura2001<D>::SurfaceTension_Nomura2001(SurfaceTensionSettings s,
@@ -159,6 +162,7 @@ void SurfaceTension_Nomura2001<D>::accelerate(const ForceContext<D>& ctx, std::v
   const auto& nl = ctx.neighbors;
   const std::size_t n = p.size();
   const double rst = s_.radius * l0_, rst2 = rst * rst, ren = ctx.lattice_n.re, ren2 = ren * ren;
+  const double layer2 = 2.25 * l0_ * l0_;  // a gas particle within 1.5 l0: the liquid's first layer at the gas
   auto fluid = [&](std::size_t j) { return p.type[j] == ParticleType::Fluid; };
   auto liquid_or_wall = [&](std::size_t j) { return !fluid(j) || is_liquid_[p.material[j]]; };
   auto listed = [&](std::size_t i) { return i + 1 < nl.offset.size(); };
@@ -170,19 +174,21 @@ void SurfaceTension_Nomura2001<D>::accelerate(const ForceContext<D>& ctx, std::v
   parallel_over(n, [&](std::size_t i) {
     if (!fluid(i) || !listed(i)) return;
     double ca = 0, cl = 0, rho_sum = 0, rho_cnt = 0;
+    bool gas_layer = false;
     for (auto k = nl.begin(i); k < nl.end(i); ++k) {
       const auto j = nl.index[k];
       const double r2 = (p.x[j] - p.x[i]).squaredNorm();
       const bool lw = liquid_or_wall(j);
       if (r2 < rst2) { ca += 1; cl += lw; }
       if (r2 < ren2 && !lw) { rho_sum += density_[p.material[j]]; rho_cnt += 1; }
+      gas_layer = gas_layer || (!lw && r2 < layer2);
     }
     c_all[i] = ca;
     c_liq[i] = cl;
     rho_other[i] = rho_cnt > 0 ? rho_sum / rho_cnt : 0.0;
     if (!is_liquid_[p.material[i]]) return;
     if (ca < n_edge_) state_.kind[i] = 1;
-    else if (cl < n_edge_ && rho_cnt > 0) state_.kind[i] = 2;
+    else if (gas_layer) state_.kind[i] = 2;
   });
 
   std::vector<Vec> normal(n, Vec::Zero());

@@ -43,15 +43,15 @@ inline double interface_viscosity(double mu_i, double mu_j) {
 // ((1/rho) grad p)_i of fluid particle i with the pair densities above; dummy walls carry no pressure.
 // Density smoothed across the interface (Khayyer & Gotoh 2013, J. Comput. Phys. 242:211; also Duan et al. 2017,
 // Comput. Methods Appl. Mech. Engrg. 318:636): rho~_i = (rho_i w0 + sum_j rho_j w_ij) / (w0 + sum_j w_ij) over
-// fluid neighbours, w0 = the weight of a neighbour at distance l0, so a particle's own density counts
-// like one nearest neighbour. Interior particles keep their own density exactly; the jump of 1000 at a
+// fluid neighbours, w0 = self_weight x the weight of a neighbour at distance l0 (self_weight = 1: a particle's own
+// density counts like one nearest neighbour). Interior particles keep their own density exactly; the jump of 1000 at a
 // water-air interface is spread over about one influence radius, which bounds the acceleration of interface air.
 template <int D>
 void smoothed_density(const Particles<D>& p, const std::vector<MaterialProps>& mats, const std::vector<char>& need,
-                      const NeighborList& nl, double re, std::vector<double>& out) {
+                      const NeighborList& nl, double re, std::vector<double>& out, double self_weight = 1.0) {
   const std::size_t n = p.size();
   out.assign(n, 0.0);
-  const double w0 = weight(re / 2.1, re);
+  const double w0 = self_weight * weight(re / 2.1, re);
   for (std::size_t i = 0; i < n; ++i) {
     const double rho_i = mats[p.material[i]].is_wall ? 0.0 : mats[p.material[i]].density;
     if (p.type[i] != ParticleType::Fluid || !need[i]) { out[i] = rho_i; continue; }

@@ -25,6 +25,23 @@ void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
   const auto label = label_clusters(p, gas, s_.cluster_link * l0_, count);
   if (count == 0) return;
 
+  // A film faces the atmosphere: no fluid particle above it (+y is up) within a column half an l0 wide. A liquid
+  // particle at a bubble's interface deep in the tank can fail the free-surface test when the interface spreads;
+  // with the whole water column above it, it is not a screen (taking it for one burst bubbles mid-rise).
+  std::vector<std::uint32_t> fluid;
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.type[i] == ParticleType::Fluid) fluid.push_back(static_cast<std::uint32_t>(i));
+  const double half = 0.5 * l0_;
+  auto open_sky = [&](std::size_t i) {
+    for (const auto j : fluid) {
+      if (j == i || p.x[j][1] <= p.x[i][1] + half) continue;
+      Vec d = p.x[j] - p.x[i];
+      d[1] = 0.0;
+      if (d.squaredNorm() < half * half) return false;
+    }
+    return true;
+  };
+
   // Screen particles and the clusters they cover.
   std::vector<std::size_t> screen_of(count, 0), members(count, 0);
   std::vector<double> psum(count, 0.0);
@@ -37,6 +54,7 @@ void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
       if (!surface[i]) { psum[label[i]] += p.p[i]; ++pcount[label[i]]; }
     }
     if (!is(s_.liquid, i) || i >= surface.size() || !surface[i] || i + 1 >= nl.offset.size()) continue;
+    if (!open_sky(i)) continue;
     bool covers = false;
     for (auto k = nl.begin(i); k < nl.end(i); ++k) {
       const auto j = nl.index[k];
@@ -81,7 +99,7 @@ void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
         const auto j = nl.index[k];
         if (!is(s_.liquid, j) || (p.x[j] - p.x[i]).squaredNorm() >= re2) continue;
         liquid_near = true;
-        atmosphere = atmosphere || surface[j];
+        atmosphere = atmosphere || (surface[j] && open_sky(j));
       }
       open_air = atmosphere || !liquid_near;
     }

@@ -3,13 +3,15 @@
 //
 // After every step (ForceModel::after_step):
 //  1. Gas clusters: connected components of gas particles (link distance `cluster_link`).
-//  2. Screen: free-surface liquid particles (the solver's Dirichlet flags) with a gas particle of the cluster
-//     within the number-density radius: the thin water film between the bubble and the atmosphere.
+//  2. Screen: free-surface liquid particles (the solver's Dirichlet flags) open to the sky (no fluid above them,
+//     +y up) with a gas particle of the cluster within the number-density radius: the thin water film between
+//     the bubble and the atmosphere.
 //  3. Rupture ("laplace_capacity"): a film has two surfaces, so it holds a pressure difference of at most
 //     2 sigma kappa (Young-Laplace, kappa = 1/R in 2D, 2/R in 3D, R the bubble's equivalent radius). When the
 //     bubble's mean gas pressure exceeds that (the atmosphere is p = 0), the screen breaks: the burst time is
 //     recorded and the gas next to the screen leaves; the film, no longer held up, falls back as droplets.
-//  4. Escape: gas particles on the free surface (in contact with the atmosphere) leave the simulation, counted.
+//  4. Escape: gas particles on the free surface next to open-sky liquid (in contact with the atmosphere) leave
+//     the simulation, counted.
 #include <string>
 #include <vector>
 

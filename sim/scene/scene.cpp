@@ -48,6 +48,10 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
   s.compressibility = p.number("compressibility", 4.5e-10, Range::non_negative());
   s.ppe_density = p.choice("ppe_density", "pair_mean", {"pair_mean", "own"}) == "own" ? S::PpeDensity::Own
                                                                                       : S::PpeDensity::PairMean;
+  s.ppe_operator = p.choice("ppe_operator", "laplacian", {"laplacian", "projection"}) == "projection"
+                       ? S::PpeOperator::Projection : S::PpeOperator::Laplacian;
+  s.shifting = p.number("shifting", 0.0, Range::closed(0, 1));
+  s.density_smoothing_self = p.number("density_smoothing_self", 1.0, Range{0.0, 1e6, false, true});
   s.re_number_density = p.number("re_number_density", 2.1, Range{1.0, 6.0, true, false});
   s.re_gradient = p.number("re_gradient", 2.1, Range{1.0, 6.0, true, false});
   // The mixed source projects with the divergence and gradient (re_gradient): a Laplacian of another radius is
@@ -65,7 +69,7 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
   s.dt_fixed = p.number("dt_fixed", 0.0, Range::non_negative());
   s.collision_distance = p.number("collision_distance", 0.5, Range{0.0, 1.0, false, true});
   s.restitution = p.number("restitution", 0.2, Range::closed(0, 1));
-  s.clamp_negative_pressure = p.boolean("clamp_negative_pressure", true);
+  s.clamp_negative_pressure = p.boolean("clamp_negative_pressure", s.ppe_operator != S::PpeOperator::Projection);
   s.max_velocity = p.number("max_velocity", 20.0 * std::sqrt(std::max(g, 1e-6) * height), Range::positive());
   s.reorder_interval = p.integer("reorder_interval", 10, Range::closed(0, 1e6));
   p.finish();

@@ -126,19 +126,27 @@ TEST(BubbleScene, MetricsCsvBesideTheCache) {
   std::filesystem::remove_all(dir);
 }
 
-// Density-ratio sweep, with and without the density-weighted PPE, on the bubble without tension: each run
-// either survives 0.03 s or stops with a DivergenceError (never NaN in the state, never another error).
-// Measured: ratio 1 survives in both modes; ratio 10 survives with pair_mean and diverges in 9 steps with
-// own; ratios 100 and 1000 diverge in both (pair_mean after ~0.02 s, own after 2 steps).
+// Density-ratio sweep on the bubble without tension, for the PPE operator (the MPS Laplacian or the exact
+// projection) and its density weighting (pair_mean with interface smoothing, or each particle's own density):
+// each run either survives 0.03 s or stops with a DivergenceError (never NaN in the state, never another error).
+// Measured (2026-12-14): laplacian + pair_mean survives ratios 1 and 10 and diverges at 100 and 1000 (~0.02 s);
+// projection + pair_mean (the scenes' default) survives all four; projection + own diverges at 1000 (0.024 s).
 TEST(BubbleStability, DensityRatioSweepIsDetected) {
   auto base = test::load_repo_scene("scenes/bubble_no_tension.json").json;
   base.erase("bubble");
-  std::vector<double> survived_until[2];  // [pair_mean, own] per ratio
-  for (const std::string mode : {"pair_mean", "own"})
+  struct Config { std::string op, density; };
+  const std::vector<Config> configs = {{"laplacian", "pair_mean"}, {"projection", "pair_mean"}, {"projection", "own"}};
+  std::vector<std::vector<double>> survived_until(configs.size());
+  for (std::size_t c = 0; c < configs.size(); ++c)
     for (double ratio : {1.0, 10.0, 100.0, 1000.0}) {
       auto j = base;
       j["materials"]["air"]["density"] = 1000.0 / ratio;
-      j["solver"]["ppe_density"] = mode;
+      j["solver"]["ppe_operator"] = configs[c].op;
+      j["solver"]["ppe_density"] = configs[c].density;
+      if (configs[c].op == "laplacian") {  // the Laplacian operator's own settings (as before the projection)
+        j["solver"]["re_laplacian"] = 3.1;
+        j["solver"]["shifting"] = 0.0;
+      }
       auto scene = test::scene_from(j);
       Simulation<2> sim(scene);
       std::string outcome = "survived";
@@ -150,18 +158,17 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
       if (outcome == "survived") {
         for (const auto& x : sim.solver().particles().x) ASSERT_TRUE(x.allFinite());
       }
-      std::printf("density ratio %6.0f, ppe_density %-9s: %s at t = %.4f s (%ld steps)\n", ratio, mode.c_str(),
-                  outcome.c_str(), sim.time(), sim.solver().steps());
+      std::printf("density ratio %6.0f, %-10s + %-9s: %s at t = %.4f s (%ld steps)\n", ratio, configs[c].op.c_str(),
+                  configs[c].density.c_str(), outcome.c_str(), sim.time(), sim.solver().steps());
       if (ratio == 1.0) {
-        EXPECT_EQ(outcome, "survived") << mode;
+        EXPECT_EQ(outcome, "survived") << configs[c].op << " " << configs[c].density;
       }
-      survived_until[mode == "own"].push_back(sim.time());
+      survived_until[c].push_back(sim.time());
     }
-  // The density-weighted PPE never fails earlier than the unweighted one, and survives ratio 10 where the
-  // unweighted one diverges within a few steps.
-  for (std::size_t k = 0; k < 4; ++k) EXPECT_GE(survived_until[0][k], survived_until[1][k]) << "ratio index " << k;
-  EXPECT_DOUBLE_EQ(survived_until[0][1], 0.03);
-  EXPECT_LT(survived_until[1][1], 0.01);
+  // The default (projection + pair_mean) survives every ratio; the Laplacian PPE fails at water/air.
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_DOUBLE_EQ(survived_until[1][k], 0.03) << "ratio index " << k;
+  EXPECT_LT(survived_until[0][3], 0.03);
+  EXPECT_LT(survived_until[2][3], 0.03);
 }
 
 // Gas of a bubble is never a Dirichlet (p = 0) particle: with its 1/rho coefficients ~800x the water's, one gas
@@ -169,7 +176,11 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
 // pressure fell from 872 Pa to 5 Pa in one step at t = 0.0122 s). Early in the rise the bubble holds the
 // hydrostatic pressure of its depth, rho_w g (H - y_c) = 1000 * 9.81 * (0.034 - 0.006) = 274.7 Pa.
 TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
-  auto scene = test::load_repo_scene("scenes/bubble_no_tension.json");
+  // The rule matters most for the MPS Laplacian PPE (the projection's pressure is not a smooth field particle by
+  // particle), whose spreading interface also exercises it.
+  auto j = test::load_repo_scene("scenes/bubble_no_tension.json").json;
+  j["solver"] = {{"pressure_source", "mixed"}, {"re_laplacian", 3.1}, {"ppe_operator", "laplacian"}, {"linear_solver", "iccg"}};
+  auto scene = test::scene_from(j);
   Simulation<2> sim(scene);
   const auto& solver = sim.solver();
   const auto& p = solver.particles();

@@ -1,0 +1,103 @@
+// The exact (consistent) projection of the semi-implicit step: solver setting ppe_operator = "projection".
+//
+// Source: Cummins & Rudman (1999), "An SPH projection method", J. Comput. Phys. 152:584 (exact projection: the
+// pressure equation is the composition of the discrete divergence and gradient actually used, not a separate
+// Laplacian), with per-particle densities as in the multiphase projection of Hu & Adams (2007), J. Comput. Phys.
+// 227:264. In MPS operators (Koshizuka & Oka 1996, radius re_gradient):
+//   divergence   (D u)_k = (d/n0) sum_j (u_j - u_k) . e_kj,          e_kj = (x_j - x_k) w_kj / |x_j - x_k|^2
+//   gradient     (G p)_i = (d/n0) sum_j (p_i + p_j) e_ij  =  -(D^T p)_i   (the momentum-conserving form)
+//   PPE          D M^-1 D^T p = (s - D u*) / dt,     u = u* + dt M^-1 D^T p,     M = diag(rho_i)
+// so D u = s holds to solver tolerance whatever the density jump. The correction is the M-orthogonal projection
+// onto {D u = s}: for s = 0 it never adds kinetic energy, which bounds the velocity the pressure can give a gas
+// particle 800x lighter than its water neighbours (the Laplacian form of the PPE, inconsistent with the gradient,
+// does not have that bound: docs/bubble.md). s = beta (n* - n0) / (n0 dt) restores the number density
+// (beta = mixed_gamma with the mixed source, relaxation with the standard one).
+// Unknowns: the usual PPE particles (fluid and walls near fluid, not Dirichlet); walls have no velocity (M^-1 = 0);
+// dummy walls take no part in either operator, as in the MPS gradient.
+#include <Eigen/Sparse>
+
+#include "sim/mps/solver.h"
+
+namespace mpsfx::mps {
+
+template <int D>
+void MpsSolver<D>::assemble_projection(double dt) {
+  const std::size_t n = p_.size();
+  vel_index_.assign(n, -1);
+  int nf = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (is_fluid(i) && need_[i]) vel_index_[i] = nf++;
+  const std::size_t m = row_particle_.size();
+  const double re2 = cg_.re * cg_.re, c = double(D) / cg_.n0;
+
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(m * 16 * D);
+  ustar_.resize(Eigen::Index(nf) * D);
+  minv_.resize(Eigen::Index(nf) * D);
+  const bool smooth = multi_density_ && !rho_s_.empty() && s_.ppe_density == SolverSettings::PpeDensity::PairMean;
+  for (std::size_t i = 0; i < n; ++i)
+    if (vel_index_[i] >= 0)
+      for (int a = 0; a < D; ++a) {
+        ustar_[Eigen::Index(vel_index_[i]) * D + a] = p_.v[i][a];
+        minv_[Eigen::Index(vel_index_[i]) * D + a] = 1.0 / (smooth ? rho_s_[i] : rho(i));
+      }
+  for (std::size_t r = 0; r < m; ++r) {
+    const auto k = row_particle_[r];
+    Vec sum = Vec::Zero();
+    for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
+      const auto j = nl_.index[q];
+      if (!has_pressure(j)) continue;
+      const Vec d = p_.x[j] - p_.x[k];
+      const double r2 = d.squaredNorm();
+      if (r2 >= re2 || r2 == 0.0) continue;
+      const Vec e = (c * weight(std::sqrt(r2), cg_.re) / r2) * d;
+      sum += e;
+      if (vel_index_[j] >= 0)
+        for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);
+    }
+    if (vel_index_[k] >= 0)
+      for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[k] * D + a, -sum[a]);
+  }
+  div_.resize(Eigen::Index(m), Eigen::Index(nf) * D);
+  div_.setFromTriplets(t.begin(), t.end());
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> dw = div_ * minv_.asDiagonal();
+  A_ = SparseMatrix(dw * div_.transpose());
+  const double alpha = s_.compressibility / (dt * dt);
+  if (alpha > 0)
+    for (Eigen::Index r = 0; r < A_.outerSize(); ++r) A_.coeffRef(r, r) += alpha;
+  A_.makeCompressed();
+
+  const Eigen::VectorXd du = div_ * ustar_;
+  const double beta = s_.source == SolverSettings::Source::TanakaMasunaga2010 ? s_.mixed_gamma : s_.relaxation;
+  b_.resize(Eigen::Index(m));
+  x_.resize(Eigen::Index(m));
+  for (std::size_t r = 0; r < m; ++r) {
+    const auto k = row_particle_[r];
+    const double s = beta * (p_.n[k] - cn_.n0) / (cn_.n0 * dt);
+    b_[Eigen::Index(r)] = (s - du[Eigen::Index(r)]) / dt;
+    x_[Eigen::Index(r)] = p_.p[k];  // warm start
+  }
+}
+
+// u = u* + dt M^-1 D^T p with the pressure the solver returned (solve_ppe stores it, clamped only if asked:
+// clamping breaks D u = s, so the projection's default keeps negative pressures).
+template <int D>
+void MpsSolver<D>::correct_projection(double dt) {
+  Eigen::VectorXd pr(Eigen::Index(row_particle_.size()));
+  for (std::size_t r = 0; r < row_particle_.size(); ++r) pr[Eigen::Index(r)] = p_.p[row_particle_[r]];
+  const Eigen::VectorXd du = dt * minv_.cwiseProduct(div_.transpose() * pr);
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const int f = vel_index_[i];
+    if (f < 0) continue;
+    const Vec dv = du.segment<D>(Eigen::Index(f) * D);
+    p_.v[i] += dv;
+    p_.x[i] += dt * dv;
+  }
+}
+
+template void MpsSolver<2>::assemble_projection(double);
+template void MpsSolver<3>::assemble_projection(double);
+template void MpsSolver<2>::correct_projection(double);
+template void MpsSolver<3>::correct_projection(double);
+
+}  // namespace mpsfx::mps
