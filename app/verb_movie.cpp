@@ -1,5 +1,5 @@
 // mpsfx movie DIR [--fps N] [--crf Q]: DIR/frames/frame_NNNN.png -> DIR/movie.mp4 (H.264, yuv420p) with ffmpeg.
-// The frame rate defaults to the cache manifest's fps (30 without a manifest).
+// The frame rate defaults to the scene's render.movie_fps, else the cache manifest's fps (30 without a manifest).
 #include <cstdio>
 
 #include "app/cli_common.h"
@@ -33,7 +33,7 @@ void add_movie(CLI::App& app, int& exit_code) {
       req.fps = 30.0;
       if (fs::exists(cache_dir(dir) / "manifest.json")) {
         const Manifest m = read_manifest(dir);
-        if (m.fps > 0.0) req.fps = m.fps;
+        req.fps = render::movie_fps(m.scene, m.fps > 0.0 ? m.fps : 30.0);
       }
     }
     const render::MovieSummary s = render::make_movie(req);

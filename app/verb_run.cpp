@@ -310,7 +310,7 @@ void stage_movie(const RunOpts& o, const Plan& plan, const Manifest& m) {
   render::MovieRequest req;
   req.frames_dir = render::frames_dir(dir);
   req.output = dir / "movie.mp4";
-  req.fps = m.fps > 0 ? m.fps : 30.0;
+  req.fps = render::movie_fps(m.scene, m.fps > 0 ? m.fps : 30.0);
   req.frames = std::make_pair(m.frames.front().index, m.frames.back().index);
   const json settings = {{"fps", req.fps}, {"first", req.frames->first}, {"last", req.frames->second}, {"crf", req.crf}};
   Stamp stamp = Stamp::read(dir / ".run_movie.json");

@@ -103,6 +103,7 @@ RenderConfig parse_render_config(const Params& render, const SceneInfo& info) {
   cfg.ray_epsilon = static_cast<float>(render.number("ray_epsilon", 0.0, Range::non_negative()));
   cfg.caustics = render.boolean("caustics", false);
   cfg.gl_samples = render.integer("gl_samples", cfg.gl_samples, Range::closed(1, 16));
+  cfg.movie_fps = render.number("movie_fps", 0.0, Range::closed(0.0, 1000.0));
 
   // Camera.
   cfg.camera = default_camera(info);
@@ -205,6 +206,15 @@ RenderConfig parse_render_config(const Params& render, const SceneInfo& info) {
   }
   render.finish();
   return cfg;
+}
+
+double movie_fps(const nlohmann::json& scene, double sim_fps) {
+  if (scene.is_object() && scene.contains("render") && scene["render"].is_object()) {
+    const auto& r = scene["render"];
+    if (r.contains("movie_fps") && r["movie_fps"].is_number() && r["movie_fps"].get<double>() > 0)
+      return r["movie_fps"].get<double>();
+  }
+  return sim_fps;
 }
 
 }  // namespace mpsfx::render

@@ -66,6 +66,7 @@ struct RenderConfig {
   // water and behind glass at low sample counts. true: unbiased path tracing; light through or off smooth surfaces
   // arrives only along sampled paths (noisy with small lights).
   bool caustics = false;
+  double movie_fps = 0.0;     // frame rate of the movie; 0: the simulation's output rate (real time)
   int gl_samples = 1;         // MSAA samples of the OpenGL preview (1: none; 4 costs llvmpipe about 4x)
 
   int material_of(const std::string& name) const;  // -1 when unknown
@@ -87,6 +88,8 @@ void read_scene_extent(const nlohmann::json& scene, SceneInfo& info);
 
 // Parses `render` (an object or empty). InputError names the file and JSON path of anything wrong.
 RenderConfig parse_render_config(const Params& render, const SceneInfo& info);
+// The movie's frame rate: the scene's render.movie_fps if set (checked by parse_render_config), else sim_fps.
+double movie_fps(const nlohmann::json& scene, double sim_fps);
 
 // Command-line overrides, applied after parsing; checked like the JSON keys.
 void check_image_size(int width, int height, const std::string& where);

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
-SCENE=${1:-scenes/dambreak_2d.json}
+SCENE=${1:-scenes/bubble.json}
 shift || true
 BUILD_DIR=${BUILD_DIR:-build}
 "$BUILD_DIR"/app/mpsfx run "$SCENE" "$@"
