@@ -188,6 +188,7 @@ void add_study_dambreak(CLI::App& study, int& exit_code) {
     if (!o->replot.empty()) {
       auto rows = read_csv(o->replot);
       mark_fronts(rows);
+      ensure_writable_dir(o->out);  // made like a full run's; a file in the way is an error naming the path
       plot(rows, o->out, o->machine);
       exit_code = 0;
       return;
