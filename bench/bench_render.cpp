@@ -10,7 +10,8 @@
 //   BM_GlFrame/<mat>/<msaa>  the OSMesa preview: frames per second drawn and read back (mesh uploaded once).
 //   BM_GlPlainDraw         the reference for it: one VBO drawn with a one-line shader into OSMesa's own buffer
 //                          and read back, same mesh, size and camera (what "the plain draw" of the issue means).
-//   BM_GlPreviewVsPlain/<mat>  both interleaved: the ratio preview / plain, as "ratio".
+//   BM_GlPreviewVsPlain/<mat>  both interleaved: the ratio preview / plain, as "ratio" (wall clock) and "ratio_cpu"
+//                          (process CPU time of the draws), with each one's CPU ms per frame.
 //
 // Run: build/bench/bench_render --benchmark_counters_tabular=true   (LP_NUM_THREADS sets llvmpipe's threads)
 #include <benchmark/benchmark.h>
@@ -262,10 +263,9 @@ void BM_GlPreviewVsPlain(benchmark::State& state) {
     const double c1 = process_cpu_seconds();
     GlStats st;
     benchmark::DoNotOptimize(gl.render_repeated(cfg, fs, repeats, &st));
-    const double c2 = process_cpu_seconds();
     preview_s += st.draw_seconds;
     plain_cpu += c1 - c0;
-    preview_cpu += (c2 - c1) * st.draw_seconds / std::max(1e-9, st.draw_seconds + st.upload_seconds);
+    preview_cpu += st.draw_cpu_seconds;
     frames += repeats;
   }
   state.SetLabel(kMaterials[state.range(0)]);
@@ -273,8 +273,12 @@ void BM_GlPreviewVsPlain(benchmark::State& state) {
   state.counters["preview_fps"] = frames / preview_s;
   state.counters["ratio"] = plain_s / preview_s;
   // Process CPU time per frame (llvmpipe's threads included), steadier when other work shares the cores; the
-  // preview's share excludes its (timed) upload in proportion.
+  // preview's is measured around its draws only (GlStats::draw_cpu_seconds). Before 2026-12-15 it was the whole
+  // call scaled by draw / (draw + upload), which charged the camera check's BVH build to the draws (water 74.6
+  // instead of 67.2 ms per frame, tissue 36.1 instead of 29.0 in one run).
   state.counters["ratio_cpu"] = plain_cpu / preview_cpu;
+  state.counters["plain_cpu_ms"] = 1e3 * plain_cpu / frames;
+  state.counters["preview_cpu_ms"] = 1e3 * preview_cpu / frames;
 }
 BENCHMARK(BM_GlPreviewVsPlain)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <map>
 #include <stdexcept>
 
@@ -687,12 +688,21 @@ Image GlRenderer::render_repeated(const RenderConfig& cfg, const FrameScene& sce
   // difference) accurate to micrometres at a few metres, and clips only what is within far / 1000 of the camera.
   const float near_plane = std::max(far_plane * 1e-3f, 1e-4f);
   std::vector<std::uint8_t> rgb;
+  // Process CPU time brackets only the draws (the camera check's BVH build and the upload stay outside it).
+  auto process_cpu = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  };
+  const double c1 = process_cpu();
   for (int r = 0; r < std::max(1, repeats); ++r) rgb = im.draw(cfg, meshes, near_plane, far_plane);
   const auto t2 = std::chrono::steady_clock::now();
+  const double c2 = process_cpu();
   for (auto& g : meshes) release(g);
   if (stats) {
     stats->upload_seconds = std::chrono::duration<double>(t1 - t0).count();
     stats->draw_seconds = std::chrono::duration<double>(t2 - t1).count();
+    stats->draw_cpu_seconds = c2 - c1;
   }
   return from_srgb8(cfg.camera.width, cfg.camera.height, rgb);
 }

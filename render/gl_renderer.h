@@ -22,6 +22,7 @@ namespace mpsfx::render {
 struct GlStats {
   double upload_seconds = 0.0;  // vertex/index buffers
   double draw_seconds = 0.0;    // all passes, MSAA resolve and read-back
+  double draw_cpu_seconds = 0.0;  // the same, as process CPU time (llvmpipe's threads included)
 };
 
 class GlRenderer {
