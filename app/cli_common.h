@@ -61,4 +61,5 @@ void add_study(CLI::App& app, int& exit_code);
 // Studies register under `mpsfx study`.
 void add_study_dambreak(CLI::App& study, int& exit_code);
 void add_study_surface(CLI::App& study, int& exit_code);
+void add_study_bubble(CLI::App& study, int& exit_code);
 }  // namespace mpsfx::cli

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,39 @@ inline void draw_chart(const std::filesystem::path& out, const std::string& name
   write_file_atomically(out / name, script);
   const std::string cmd = fmt::format("cd '{}' && gnuplot {} 2>&1", out.string(), name);
   if (std::system(cmd.c_str()) != 0)
-    std::fprintf(stderr, "study: gnuplot failed or is missing; CSV written, chart not drawn\n");
+    std::fprintf(stderr, "gnuplot failed or is missing: %s not drawn (its data are written)\n", name.c_str());
+}
+
+// DIR/bubble_metrics.png from DIR/bubble_metrics.csv (written by the simulation of a scene with a "bubble"
+// block), if that exists: the bubble's height and size, its clusters, its shape and the gas left, per frame, with
+// the burst time marked. Called by `mpsfx simulate` and `mpsfx run`, also after a divergence.
+inline void plot_bubble_metrics(const std::filesystem::path& dir) {
+  const std::filesystem::path csv = dir / "bubble_metrics.csv";
+  if (!std::filesystem::exists(csv)) return;
+  // The burst time: the last column of the last row, empty until a burst happened.
+  std::string burst;
+  {
+    std::ifstream in(csv);
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) burst = line.substr(line.rfind(',') + 1);
+  }
+  std::string gp =
+      "set terminal pngcairo size 1200,900 font ',10' noenhanced\n"
+      "set output 'bubble_metrics.png'\n"
+      "set datafile separator ','\n"
+      "set key autotitle columnhead top left\nset grid\nset xlabel 't [s]'\n";
+  if (!burst.empty() && burst != "burst_time")
+    gp += "set arrow 1 from " + burst + ", graph 0 to " + burst + ", graph 1 nohead dt 2 lw 2 lc 'red'\n";
+  gp +=
+      "set multiplot layout 2,2 title 'bubble per frame (red dashes: first burst)'\n"
+      "set ylabel 'm'\nplot 'bubble_metrics.csv' using 1:3 with linespoints title 'centroid height', "
+      "'' using 1:4 with linespoints title 'equivalent diameter'\n"
+      "set ylabel 'count'\nplot 'bubble_metrics.csv' using 1:6 with steps lw 2 title 'clusters'\n"
+      "set ylabel 'circularity'\nset yrange [0:1.05]\nplot 'bubble_metrics.csv' using 1:5 with linespoints title 'circularity of the largest cluster'\n"
+      "set yrange [*:*]\nset ylabel 'gas particles'\nplot 'bubble_metrics.csv' using 1:7 with steps lw 2 title 'left', "
+      "'' using 1:8 with steps title 'in the largest cluster', '' using 1:9 with steps title 'escaped'\n"
+      "unset multiplot\n";
+  draw_chart(dir, "bubble_metrics.gp", gp);
 }
 
 }  // namespace mpsfx::cli

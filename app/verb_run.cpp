@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_common.h"
+#include "app/study_common.h"
 #include "render/frame_scene.h"
 #include "render/movie.h"
 #include "render/render_job.h"
@@ -210,9 +211,11 @@ Manifest stage_simulate(const RunOpts& o, const SceneSpec& scene, const fs::path
   ro.progress = !o.quiet;
   try {
     const RunResult r = run_to_cache(scene, ro);
+    plot_bubble_metrics(dir);
     say("simulate", fmt::format("{} frames, {} steps in {:.1f} s", r.frames_written, r.stats.steps, seconds_since(t0)));
   } catch (const DivergenceError&) {
     // run_to_cache kept every frame written before the failure and put the diagnosis in the manifest.
+    plot_bubble_metrics(dir);
     std::size_t kept = 0;
     try {
       kept = read_manifest(dir).frames.size();

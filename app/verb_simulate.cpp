@@ -4,8 +4,10 @@
 #include <fmt/format.h>
 
 #include "app/cli_common.h"
+#include "app/study_common.h"
 #include "sim/scene/scene.h"
 #include "sim/simulation.h"
+#include "sim/util/error.h"
 
 namespace mpsfx::cli {
 
@@ -31,7 +33,14 @@ void add_simulate(CLI::App& app, int& exit_code) {
     opt.out_dir = o->out.empty() ? default_out_dir(scene.name) : std::filesystem::path(o->out);
     opt.until = o->until;
     opt.progress = !o->quiet;
-    const RunResult r = run_to_cache(scene, opt);
+    RunResult r;
+    try {
+      r = run_to_cache(scene, opt);
+    } catch (const DivergenceError&) {
+      plot_bubble_metrics(opt.out_dir);  // the frames before the failure
+      throw;
+    }
+    plot_bubble_metrics(opt.out_dir);
     const auto& s = r.stats;
     std::printf("simulated %s: %zu fluid + %zu wall particles, %.4g s in %ld steps, %d frames -> %s\n",
                 scene.name.c_str(), r.fluid_particles, r.wall_particles, s.sim_time, s.steps, r.frames_written,

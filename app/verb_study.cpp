@@ -8,6 +8,7 @@ void add_study(CLI::App& app, int& exit_code) {
   study->require_subcommand(1);
   add_study_dambreak(*study, exit_code);
   add_study_surface(*study, exit_code);
+  add_study_bubble(*study, exit_code);
 }
 
 }  // namespace mpsfx::cli

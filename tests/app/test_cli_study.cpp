@@ -94,3 +94,40 @@ TEST(CliStudy, ReplotIntoAFileOrFromAMissingCsvNamesThePath) {
     EXPECT_NE(r.err.find("cannot open study CSV"), std::string::npos) << r.err;
   }
 }
+
+// `mpsfx study bubble --quick`: two configurations (projection and Laplacian PPE at the paper's resolution) and
+// the stability table; the projection's rise is within 30% of Collins' cap-bubble speed, the Laplacian PPE's
+// bubble breaks up (its failure is a row, not garbage), the water/air Laplacian run diverges, and --replot redraws
+// from the CSV.
+TEST(CliStudy, BubbleQuickWritesRowsStabilityAndReplots) {
+  ScratchDir scratch("mpsfx_test_study_");
+  const fs::path out = scratch.path() / "bubble";
+  RunResult r = study("bubble --quick --threads 2 --scene " + (fs::path(MPSFX_SOURCE_DIR) / "scenes/bubble.json").string() +
+                          " -o " + out.string(),
+                      scratch.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream in(out / "bubble_study.csv");
+  std::string header, projection, laplacian;
+  std::getline(in, header);
+  std::getline(in, projection);
+  std::getline(in, laplacian);
+  EXPECT_NE(projection.find("projection"), std::string::npos) << projection;
+  EXPECT_NE(laplacian.find("laplacian"), std::string::npos) << laplacian;
+  // Columns after the label (0-based): 7 rise_error, 9 rise_failed.
+  auto field = [](const std::string& line, int k) {
+    std::string rest = line.substr(line.find('"', 1) + 2);
+    for (int i = 0; i < k; ++i) rest = rest.substr(rest.find(',') + 1);
+    return rest.substr(0, rest.find(','));
+  };
+  EXPECT_EQ(field(projection, 9), "0");
+  EXPECT_EQ(field(laplacian, 9), "1");
+  EXPECT_LT(std::stod(field(projection, 7)), 0.3);
+  std::ifstream st(out / "bubble_stability.csv");
+  std::string stability((std::istreambuf_iterator<char>(st)), std::istreambuf_iterator<char>());
+  EXPECT_NE(stability.find("ratio,projection,1000,0,survived"), std::string::npos) << stability;
+  EXPECT_NE(stability.find("ratio,laplacian,1000,0,diverged"), std::string::npos) << stability;
+  r = study("bubble --replot " + (out / "bubble_study.csv").string() + " -o " + (scratch.path() / "re").string(),
+            scratch.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(lines_of(scratch.path() / "re" / "bubble_study_rise.dat"), 1);  // the broken-up run is not plotted
+}

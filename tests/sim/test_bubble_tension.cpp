@@ -11,6 +11,7 @@
 #include "sim/mps/surface_tension.h"
 #include "sim/scene/interfaces.h"
 #include "sim/util/error.h"
+#include "sim/validation/bubble.h"
 
 using namespace mpsfx;
 
@@ -134,57 +135,7 @@ TEST(SurfaceTension, StaticDropLaplaceJump) {
 
 // Young-Laplace for a static air bubble in water (the bubble scene's two-phase solver: exact projection, real
 // densities, zero gravity): the gas pressure exceeds the surrounding water's by sigma/R (2D), for three radii and
-// both models. Pressures are sampled every 0.5 ms over t in [0.03, 0.1] s and averaged: the projection's
-// pressure carries modes that move nothing, so single samples scatter by tens of Pa.
-struct StaticBubble {
-  double dp = 0, dp_exact = 0;
-  bool diverged = false;
-};
-
-StaticBubble run_static_bubble(const std::string& model, double R_l0) {
-  auto j = test::load_repo_scene("scenes/bubble.json").json;
-  // The "bubble" block stays: it names the gas (its water screen never forms this deep).
-  j.erase("render");
-  const double l0 = 0.001, R = R_l0 * l0;
-  j["gravity"] = {0.0, 0.0};
-  j["fluid"][1]["sphere"] = {{"center", {0.012, 0.016}}, {"radius", R}};
-  j["surface_tension"]["model"] = model;
-  j["solver"]["velocity_scale"] = 0.2;
-  j["solver"]["max_velocity"] = 5.0;
-  auto scene = test::scene_from(j);
-  Simulation<2> sim(scene);
-  const auto gas = gas_materials(scene);
-  StaticBubble r;
-  r.dp_exact = 0.0728 / R;
-  int samples = 0;
-  try {
-    sim.advance_to(0.03);
-    for (double t = 0.0305; t <= 0.1 + 1e-9; t += 0.0005) {
-      sim.advance_to(t);
-      const auto& p = sim.solver().particles();
-      Eigen::Vector2d c = Eigen::Vector2d::Zero();
-      int ng = 0;
-      for (std::size_t i = 0; i < p.size(); ++i)
-        if (p.type[i] == ParticleType::Fluid && gas[p.material[i]]) { c += p.x[i]; ++ng; }
-      c /= ng;
-      double pg = 0, pw = 0;
-      int nw = 0;
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        if (p.type[i] != ParticleType::Fluid) continue;
-        const double d = (p.x[i] - c).norm();
-        if (gas[p.material[i]]) pg += p.p[i];
-        else if (d > R + 2.5 * l0 && d < R + 5.5 * l0) { pw += p.p[i]; ++nw; }
-      }
-      r.dp += pg / ng - pw / nw;
-      ++samples;
-    }
-  } catch (const DivergenceError&) {
-    r.diverged = true;
-  }
-  r.dp /= std::max(samples, 1);
-  return r;
-}
-
+// both models (validation::run_static_bubble: averaged over samples every 0.5 ms in [0.03, 0.1] s).
 // Measured (2026-12-14): nomura2001 -84.5%, -45.1%, -31.1% for R = 3.5, 4.4, 6 l0 (the error shrinks as the
 // bubble gets more particles across); csf_brackbill1992 -8.9%, -34.9%, -53.5% (it grows: not understood, see
 // docs/bubble.md). Neither is accurate at these resolutions; the test holds what is true: no divergence, a jump of
@@ -193,7 +144,9 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
   for (const std::string model : {"nomura2001", "csf_brackbill1992"}) {
     std::vector<double> errors;
     for (double R_l0 : {3.5, 4.4, 6.0}) {
-      const auto r = run_static_bubble(model, R_l0);
+      auto j = test::load_repo_scene("scenes/bubble.json").json;
+      j["surface_tension"]["model"] = model;
+      const auto r = validation::run_static_bubble(j, "static bubble", R_l0 * 0.001, {0.012, 0.016});
       const double err = (r.dp - r.dp_exact) / r.dp_exact;
       std::printf("static bubble %s R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%%s\n", model.c_str(),
                   R_l0, r.dp, r.dp_exact, 100 * err, r.diverged ? " (diverged)" : "");

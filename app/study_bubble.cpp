@@ -1,0 +1,281 @@
+// mpsfx study bubble: the paper's 2D bubble over resolution x surface-tension model x PPE operator. For each
+// configuration: the rise velocity against the 2D cap-bubble speed (Collins 1965) and the Young-Laplace jump of
+// a static bubble (sigma/R), each against its stepping wall time, with the Pareto fronts; diverged configurations
+// are rows of the CSV (their failure is the result). Also a stability table: density ratio x PPE operator, and
+// time steps past the capillary limit. Writes bubble_study.csv, bubble_stability.csv and bubble_study.png.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "app/cli_common.h"
+#include "app/study_common.h"
+#include "sim/simulation.h"
+#include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
+#include "sim/util/params.h"
+#include "sim/validation/bubble.h"
+
+namespace fs = std::filesystem;
+
+namespace mpsfx::cli {
+namespace {
+
+struct Config {
+  double l0 = 0.001;
+  std::string tension = "nomura2001", op = "projection";
+  double courant = 0.2;
+  std::string label() const { return fmt::format("l0={:g}mm {} {} C={:g}", 1000 * l0, tension, op, courant); }
+};
+
+struct Row {
+  Config c;
+  std::size_t particles = 0;
+  double rise = 0, rise_exact = 0, rise_err = 0, dp = 0, dp_exact = 0, dp_err = 0, intact = 0;
+  double wall_rise = 0, wall_static = 0;
+  bool rise_diverged = false, static_diverged = false;
+  bool pareto_rise = false, pareto_dp = false;
+};
+
+std::vector<Config> configs(bool quick) {
+  std::vector<Config> out;
+  if (quick) return {{0.001, "nomura2001", "projection"}, {0.001, "nomura2001", "laplacian"}};
+  // Measured: at l0 = 0.75 mm the projection needs C = 0.1 (C = 0.2 diverges at 0.02 s with or without tension).
+  for (const char* t : {"nomura2001", "csf_brackbill1992"})
+    for (const char* op : {"projection", "laplacian"}) out.push_back({0.001, t, op});
+  out.push_back({0.001, "nomura2001", "projection", 0.1});
+  out.push_back({0.00075, "nomura2001", "projection", 0.2});
+  out.push_back({0.00075, "nomura2001", "laplacian", 0.2});
+  for (const char* t : {"nomura2001", "csf_brackbill1992"}) out.push_back({0.00075, t, "projection", 0.1});
+  return out;
+}
+
+nlohmann::json with_config(nlohmann::json j, const Config& c) {
+  j.erase("render");
+  j["l0"] = c.l0;
+  j["surface_tension"]["model"] = c.tension;
+  j["solver"]["ppe_operator"] = c.op;
+  j["solver"]["courant"] = c.courant;
+  if (c.op == "laplacian") {  // the Laplacian PPE's own settings (docs/bubble.md)
+    j["solver"]["re_laplacian"] = 3.1;
+    j["solver"]["shifting"] = 0.0;
+    j["solver"]["linear_solver"] = "iccg";
+  }
+  return j;
+}
+
+std::string csv_header() {
+  return "label,l0,tension,ppe_operator,courant,fluid_particles,rise_velocity,rise_exact,rise_error,intact_fraction,rise_failed,"
+         "wall_rise,laplace_dp,laplace_exact,laplace_error,static_diverged,wall_static,pareto_rise,pareto_laplace\n";
+}
+
+void mark_fronts(std::vector<Row>& rows) {
+  mark_pareto(rows, [](const Row& r) { return !r.rise_diverged; }, [](const Row& r) { return r.wall_rise; },
+              [](const Row& r) { return r.rise_err; }, [](Row& r) -> bool& { return r.pareto_rise; });
+  mark_pareto(rows, [](const Row& r) { return !r.static_diverged; }, [](const Row& r) { return r.wall_static; },
+              [](const Row& r) { return r.dp_err; }, [](Row& r) -> bool& { return r.pareto_dp; });
+}
+
+void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& machine) {
+  std::string rise, dp, fr, fd, failed;
+  std::vector<const Row*> pr, pd;
+  for (const auto& r : rows) {
+    if (!r.rise_diverged) rise += fmt::format("{:.4f} {:.4f} \"{}\"\n", r.wall_rise, r.rise_err, r.c.label());
+    else failed += fmt::format("\\nrise diverged or broke up: {}", r.c.label());
+    if (!r.static_diverged) dp += fmt::format("{:.4f} {:.4f} \"{}\"\n", r.wall_static, r.dp_err, r.c.label());
+    else failed += fmt::format("\\nstatic bubble diverged: {}", r.c.label());
+    if (r.pareto_rise) pr.push_back(&r);
+    if (r.pareto_dp) pd.push_back(&r);
+  }
+  std::sort(pr.begin(), pr.end(), [](auto* a, auto* b) { return a->wall_rise < b->wall_rise; });
+  std::sort(pd.begin(), pd.end(), [](auto* a, auto* b) { return a->wall_static < b->wall_static; });
+  for (auto* r : pr) fr += fmt::format("{:.4f} {:.4f}\n", r->wall_rise, r->rise_err);
+  for (auto* r : pd) fd += fmt::format("{:.4f} {:.4f}\n", r->wall_static, r->dp_err);
+  // gnuplot cannot plot an empty file: a lone comment line keeps the script valid.
+  auto data = [](const std::string& s) { return s.empty() ? std::string("# none\n") : s; };
+  write_file_atomically(out / "bubble_study_rise.dat", data(rise));
+  write_file_atomically(out / "bubble_study_laplace.dat", data(dp));
+  write_file_atomically(out / "bubble_study_rise_pareto.dat", data(fr));
+  write_file_atomically(out / "bubble_study_laplace_pareto.dat", data(fd));
+  if (failed.empty()) failed = "\\nno configuration failed";
+  const std::string gp = fmt::format(
+      "set terminal pngcairo size 1400,1400 font ',10' noenhanced\n"
+      "set output 'bubble_study.png'\n"
+      "set multiplot layout 2,1 title \"2D bubble (water/air): error vs stepping time ({}){}\"\n"
+      "set logscale x\nset grid\nset key top right\n"
+      "set xlabel 'stepping wall time of the rise to 0.2 s [s] (log)'\n"
+      "set ylabel 'rise velocity error vs Collins 0.52 sqrt(gR)'\n"
+      "plot 'bubble_study_rise.dat' using 1:2 with points pt 7 ps 1.2 title 'configurations', \\\n"
+      "     '' using 1:2:3 with labels font ',7' offset 0,0.7 notitle, \\\n"
+      "     'bubble_study_rise_pareto.dat' using 1:2 with linespoints lw 2 pt 6 ps 2 title 'Pareto front'\n"
+      "set xlabel 'stepping wall time of the static bubble to 0.1 s [s] (log)'\n"
+      "set ylabel 'Laplace jump error |dp - sigma/R| / (sigma/R)'\n"
+      "plot 'bubble_study_laplace.dat' using 1:2 with points pt 7 ps 1.2 title 'configurations', \\\n"
+      "     '' using 1:2:3 with labels font ',7' offset 0,0.7 notitle, \\\n"
+      "     'bubble_study_laplace_pareto.dat' using 1:2 with linespoints lw 2 pt 6 ps 2 title 'Pareto front'\n"
+      "unset multiplot\n",
+      machine, failed);
+  draw_chart(out, "bubble_study.gp", gp);
+}
+
+void write_csv(const std::vector<Row>& rows, const fs::path& out) {
+  std::string csv = csv_header();
+  for (const auto& r : rows)
+    csv += fmt::format("\"{}\",{:g},{},{},{:g},{},{:.5f},{:.5f},{:.4f},{:.3f},{},{:.3f},{:.4f},{:.4f},{:.4f},{},{:.3f},{},{}\n",
+                       r.c.label(), r.c.l0, r.c.tension, r.c.op, r.c.courant, r.particles, r.rise, r.rise_exact, r.rise_err,
+                       r.intact, r.rise_diverged ? 1 : 0, r.wall_rise, r.dp, r.dp_exact, r.dp_err, r.static_diverged ? 1 : 0,
+                       r.wall_static, r.pareto_rise ? 1 : 0, r.pareto_dp ? 1 : 0);
+  write_file_atomically(out / "bubble_study.csv", csv);
+}
+
+// Rows back from bubble_study.csv (for --replot).
+std::vector<Row> read_csv(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string(), "", "cannot open study CSV");
+  std::string line;
+  std::getline(in, line);
+  if (line + "\n" != csv_header()) throw InputError(file.string(), "header", "not a bubble_study.csv");
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto q = line.find('"', 1);
+    std::vector<std::string> f;
+    std::stringstream ss(line.substr(q + 2));
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() < 18) throw InputError(file.string(), line.substr(1, q - 1), "row has too few columns");
+    Row r;
+    r.c = {std::stod(f[0]), f[1], f[2], std::stod(f[3])};
+    r.particles = std::stoul(f[4]);
+    r.rise = std::stod(f[5]);
+    r.rise_exact = std::stod(f[6]);
+    r.rise_err = std::stod(f[7]);
+    r.intact = std::stod(f[8]);
+    r.rise_diverged = f[9] == "1";
+    r.wall_rise = std::stod(f[10]);
+    r.dp = std::stod(f[11]);
+    r.dp_exact = std::stod(f[12]);
+    r.dp_err = std::stod(f[13]);
+    r.static_diverged = f[14] == "1";
+    r.wall_static = std::stod(f[15]);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// Density ratio x PPE operator (bubble without tension, 0.03 s) and dt = k x the capillary limit (the static
+// bubble with tension, 50 fixed steps): each either survives or stops with a DivergenceError, never garbage.
+void stability(const nlohmann::json& base, const std::string& label, const fs::path& out, bool quick) {
+  std::string csv = "case,ppe_operator,density_ratio,dt_over_capillary,outcome,time_reached,steps\n";
+  auto run = [&](nlohmann::json j, const std::string& name, const std::string& op, double ratio, double k,
+                 double until) {
+    const SceneSpec s = parse_scene(Params::from_json(j, label));
+    Simulation<2> sim(s);
+    std::string outcome = "survived";
+    try {
+      sim.advance_to(until);
+    } catch (const DivergenceError&) {
+      outcome = "diverged";
+    }
+    std::fprintf(stderr, "stability %-9s %-10s ratio %6g dt/dt_cap %4g: %s at %.4f s\n", name.c_str(), op.c_str(),
+                 ratio, k, outcome.c_str(), sim.time());
+    csv += fmt::format("{},{},{:g},{:g},{},{:.5f},{}\n", name, op, ratio, k, outcome, sim.time(), sim.solver().steps());
+  };
+  const std::vector<double> ratios = quick ? std::vector<double>{1, 1000} : std::vector<double>{1, 10, 100, 1000};
+  for (const char* op : {"projection", "laplacian"})
+    for (double ratio : ratios) {
+      nlohmann::json j = with_config(base, {base["l0"].get<double>(), "none", op, 0.2});
+      j.erase("bubble");
+      j["materials"]["air"]["density"] = 1000.0 / ratio;
+      run(j, "ratio", op, ratio, 0, 0.03);
+    }
+  // Brackbill's capillary limit with the scene's densities: dt_cap = sqrt(rho_avg l0^3 / (2 pi sigma)).
+  const double l0 = base["l0"].get<double>(), sigma = base["surface_tension"]["sigma"].get<double>();
+  const double rho_avg = 0.5 * (base["materials"]["water"]["density"].get<double>() +
+                                base["materials"]["air"]["density"].get<double>());
+  const double dt_cap = std::sqrt(rho_avg * l0 * l0 * l0 / (2 * M_PI * sigma));
+  // On the static bubble (zero gravity: the Courant limit is far away) for 50 fixed steps.
+  for (double k : quick ? std::vector<double>{0.5, 8} : std::vector<double>{0.5, 1, 2, 4, 8, 16}) {
+    nlohmann::json j = with_config(base, {l0, base["surface_tension"]["model"].get<std::string>(), "projection", 0.2});
+    j["gravity"] = {0.0, 0.0};
+    j["solver"]["velocity_scale"] = 0.2;
+    j["solver"]["max_velocity"] = 5.0;
+    j["solver"]["dt_fixed"] = k * dt_cap;
+    run(j, "capillary", "projection", 2.0 * rho_avg / base["materials"]["air"]["density"].get<double>() - 1.0, k,
+        50 * k * dt_cap);
+  }
+  write_file_atomically(out / "bubble_stability.csv", csv);
+}
+
+}  // namespace
+
+void add_study_bubble(CLI::App& study, int& exit_code) {
+  struct Opts {
+    std::string scene = "scenes/bubble.json", out = "docs/study", machine, replot;
+    bool quick = false;
+    int threads = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* cmd = study.add_subcommand("bubble", "2D bubble: resolution x tension model x PPE operator, rise and "
+                                                 "Laplace errors vs cost; density-ratio and time-step stability");
+  cmd->add_option("--scene", o->scene, "base scene (the bubble, with surface tension)");
+  cmd->add_option("-o,--out", o->out, "output folder for CSV, data and chart");
+  cmd->add_option("--machine", o->machine, "machine description printed on the chart");
+  cmd->add_flag("--quick", o->quick, "a 2-configuration subset (for smoke tests)");
+  cmd->add_option("--replot", o->replot, "redraw the chart from a bubble_study.csv, without running");
+  add_threads_option(*cmd, o->threads);
+  cmd->callback([o, &exit_code]() {
+    const auto limit = limit_threads(o->threads);
+    ensure_writable_dir(o->out);
+    if (!o->replot.empty()) {
+      auto rows = read_csv(o->replot);
+      mark_fronts(rows);
+      plot(rows, o->out, o->machine);
+      exit_code = 0;
+      return;
+    }
+    const Params base = Params::load_file(o->scene);
+    const nlohmann::json& bj = base.raw();
+    const double R = bj.at("fluid").at(1).at("sphere").at("radius").get<double>();
+    std::vector<Row> rows;
+    const auto cfgs = configs(o->quick);
+    for (std::size_t k = 0; k < cfgs.size(); ++k) {
+      Row r;
+      r.c = cfgs[k];
+      const nlohmann::json j = with_config(bj, r.c);
+      const SceneSpec s = parse_scene(Params::from_json(j, o->scene));
+      const auto rise = validation::run_bubble_rise(s, 0.2);
+      r.particles = 0;
+      {
+        Simulation<2> probe(s);
+        for (const auto t : probe.solver().particles().type) r.particles += t == ParticleType::Fluid;
+      }
+      r.rise = rise.rise_velocity;
+      r.rise_exact = validation::collins_rise_velocity(9.81, R);
+      r.rise_err = std::abs(r.rise - r.rise_exact) / r.rise_exact;
+      // A bubble whose largest cluster falls below half its gas has broken up: no rise velocity to compare.
+      r.intact = rise.intact_fraction;
+      r.rise_diverged = rise.diverged || rise.rise_velocity == 0.0 || rise.intact_fraction < 0.5;
+      r.wall_rise = rise.wall_seconds;
+      const auto st = validation::run_static_bubble(j, o->scene, R, {0.012, 0.016});
+      r.dp = st.dp;
+      r.dp_exact = st.dp_exact;
+      r.dp_err = std::abs(st.dp - st.dp_exact) / st.dp_exact;
+      r.static_diverged = st.diverged;
+      r.wall_static = st.wall_seconds;
+      std::fprintf(stderr, "[%zu/%zu] %-40s rise %.4f / %.4f m/s, intact %.2f (%s, %.1f s)  dp %.2f / %.2f Pa (%s, %.1f s)\n", k + 1,
+                   cfgs.size(), r.c.label().c_str(), r.rise, r.rise_exact, r.intact, r.rise_diverged ? "FAILED" : "ok",
+                   r.wall_rise, r.dp, r.dp_exact, r.static_diverged ? "DIVERGED" : "ok", r.wall_static);
+      rows.push_back(r);
+    }
+    mark_fronts(rows);
+    write_csv(rows, o->out);
+    plot(rows, o->out, o->machine);
+    stability(bj, o->scene, o->out, o->quick);
+    std::printf("study written to %s (bubble_study.csv, bubble_study.png, bubble_stability.csv)\n", o->out.c_str());
+    exit_code = 0;
+  });
+}
+
+}  // namespace mpsfx::cli

@@ -1,0 +1,104 @@
+#include "sim/validation/bubble.h"
+
+#include <cmath>
+
+#include "sim/scene/interfaces.h"
+#include "sim/simulation.h"
+#include "sim/util/error.h"
+#include "sim/util/params.h"
+
+namespace mpsfx::validation {
+
+double collins_rise_velocity(double g, double R) { return 0.52 * std::sqrt(g * R); }
+
+BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval, double t0, double t1) {
+  Simulation<2> sim(scene);
+  const auto gas = gas_materials(scene);
+  BubbleRise r;
+  const int last = static_cast<int>(std::floor(until / interval + 1e-9));
+  try {
+    for (int f = 0; f <= last; ++f) {
+      if (f > 0) {
+        const RunStats st = sim.advance_to(f * interval);
+        r.wall_seconds += st.wall_seconds;
+        r.steps += st.steps;
+      }
+      BubbleMetrics m = measure_bubbles(sim.solver().particles(), gas, scene.l0, scene.bubble.cluster_link * scene.l0);
+      m.time = sim.time();
+      const auto* screen = sim.water_screen();
+      m.escaped_total = screen ? screen->escaped() : 0;
+      if (screen && r.burst_time < 0 && screen->burst_time() >= 0) {
+        r.burst_time = screen->burst_time();
+        r.burst_height = r.frames.empty() ? m.centroid[1] : r.frames.back().centroid[1];
+      }
+      m.burst_time = r.burst_time;
+      r.frames.push_back(m);
+    }
+  } catch (const DivergenceError& e) {
+    r.diverged = true;
+    r.diagnosis = e.what();
+  }
+  const auto a = static_cast<std::size_t>(std::lround(t0 / interval));
+  const auto b = static_cast<std::size_t>(std::lround(t1 / interval));
+  if (b < r.frames.size() && b > a && r.frames[b].largest > 0) {
+    r.rise_velocity = (r.frames[b].centroid[1] - r.frames[a].centroid[1]) / (r.frames[b].time - r.frames[a].time);
+    const double n0 = static_cast<double>(std::max<std::size_t>(r.frames.front().gas_particles, 1));
+    r.intact_fraction = 1.0;
+    for (std::size_t k = a; k <= b; ++k)
+      r.intact_fraction = std::min(r.intact_fraction, static_cast<double>(r.frames[k].largest) / n0);
+  }
+  return r;
+}
+
+StaticBubble run_static_bubble(nlohmann::json j, const std::string& label, double R,
+                               const std::vector<double>& center, double until) {
+  j.erase("render");
+  j["gravity"] = {0.0, 0.0};
+  bool moved = false;
+  for (auto& f : j["fluid"])
+    if (f.contains("sphere")) {
+      f["sphere"] = {{"center", center}, {"radius", R}};
+      moved = true;
+    }
+  if (!moved) throw InputError(label, "/fluid", "the static bubble needs a fluid block with a sphere (the gas)");
+  // Without gravity the default Courant speed and divergence bound (from g) vanish: use the capillary speed.
+  j["solver"]["velocity_scale"] = 0.2;
+  j["solver"]["max_velocity"] = 5.0;
+  const SceneSpec scene = parse_scene(Params::from_json(j, label));
+  Simulation<2> sim(scene);
+  const auto gas = gas_materials(scene);
+  const double l0 = scene.l0, sigma = scene.surface_tension.sigma;
+  StaticBubble r;
+  r.dp_exact = sigma / R;
+  try {
+    r.wall_seconds += sim.advance_to(0.03).wall_seconds;
+    for (double t = 0.0305; t <= until + 1e-9; t += 0.0005) {
+      r.wall_seconds += sim.advance_to(t).wall_seconds;
+      const auto& p = sim.solver().particles();
+      Eigen::Vector2d c = Eigen::Vector2d::Zero();
+      int ng = 0;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.type[i] == ParticleType::Fluid && gas[p.material[i]]) { c += p.x[i]; ++ng; }
+      if (ng == 0) throw DivergenceError("the gas left the static bubble");
+      c /= ng;
+      double pg = 0, pw = 0;
+      int nw = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.type[i] != ParticleType::Fluid) continue;
+        const double d = (p.x[i] - c).norm();
+        if (gas[p.material[i]]) pg += p.p[i];
+        else if (d > R + 2.5 * l0 && d < R + 5.5 * l0) { pw += p.p[i]; ++nw; }
+      }
+      if (nw == 0) continue;
+      r.dp += pg / ng - pw / nw;
+      ++r.samples;
+    }
+  } catch (const DivergenceError& e) {
+    r.diverged = true;
+    r.diagnosis = e.what();
+  }
+  if (r.samples > 0) r.dp /= r.samples;
+  return r;
+}
+
+}  // namespace mpsfx::validation

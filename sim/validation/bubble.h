@@ -1,0 +1,49 @@
+#pragma once
+// The bubble validations (issue 5), shared by the tests and `mpsfx study bubble`: the rise of a bubble scene
+// against the 2D cap-bubble speed, and the Young-Laplace jump of a static bubble.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/diagnostics/bubble_metrics.h"
+#include "sim/scene/scene.h"
+
+namespace mpsfx::validation {
+
+// Collins (1965), J. Fluid Mech. 22:763: a 2D (cylindrical) cap bubble rises at U = 0.52 sqrt(g R), R the cap's
+// radius of curvature (taken as the bubble's equivalent radius).
+double collins_rise_velocity(double g, double R);
+
+struct BubbleRise {
+  std::vector<BubbleMetrics> frames;  // every `interval` s, escaped_total filled in
+  double rise_velocity = 0.0;         // mean, of the largest cluster, between the window's frames, m/s
+  double intact_fraction = 0.0;       // smallest share of the initial gas in the largest cluster over the window
+                                      // (below ~1/2 the "largest cluster" is a fragment: the rise means little)
+  double burst_time = -1.0, burst_height = 0.0;  // first burst, and the centroid height of the frame before
+  double wall_seconds = 0.0;          // stepping
+  long steps = 0;
+  bool diverged = false;
+  std::string diagnosis;
+};
+
+// Steps a bubble scene (with a "bubble" block) to `until`, measuring every `interval`; the rise velocity is taken
+// over [t0, t1]. A DivergenceError ends the run (diverged, diagnosis) with the frames so far.
+BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval = 0.01, double t0 = 0.06,
+                           double t1 = 0.18);
+
+struct StaticBubble {
+  double dp = 0.0, dp_exact = 0.0;  // mean gas pressure minus the surrounding water's, and sigma / R (2D)
+  double wall_seconds = 0.0;
+  int samples = 0;
+  bool diverged = false;
+  std::string diagnosis;
+};
+
+// The bubble scene `base` (its solver, materials, tension model) at zero gravity with the bubble of radius R (m)
+// moved to `center`; the pressure jump is averaged over samples every 0.5 ms in [0.03, until] s (the projection's
+// pressure carries modes that move nothing, so single samples scatter). Water ring: 2.5 to 5.5 l0 outside R.
+StaticBubble run_static_bubble(nlohmann::json base, const std::string& label, double R,
+                               const std::vector<double>& center, double until = 0.1);
+
+}  // namespace mpsfx::validation
