@@ -211,20 +211,11 @@ void stability(const nlohmann::json& base, const std::string& label, const fs::p
 }  // namespace
 
 void add_study_bubble(CLI::App& study, int& exit_code) {
-  struct Opts {
-    std::string scene = "scenes/bubble.json", out = "docs/study", machine, replot;
-    bool quick = false;
-    int threads = 0;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<StudyOptions>();
+  o->scene = "scenes/bubble.json";
   CLI::App* cmd = study.add_subcommand("bubble", "2D bubble: resolution x tension model x PPE operator, rise and "
                                                  "Laplace errors vs cost; density-ratio and time-step stability");
-  cmd->add_option("--scene", o->scene, "base scene (the bubble, with surface tension)");
-  cmd->add_option("-o,--out", o->out, "output folder for CSV, data and chart");
-  cmd->add_option("--machine", o->machine, "machine description printed on the chart");
-  cmd->add_flag("--quick", o->quick, "a 2-configuration subset (for smoke tests)");
-  cmd->add_option("--replot", o->replot, "redraw the chart from a bubble_study.csv, without running");
-  add_threads_option(*cmd, o->threads);
+  add_study_options(*cmd, *o, "base scene (the bubble, with surface tension)", "a 2-configuration subset (for smoke tests)");
   cmd->callback([o, &exit_code]() {
     const auto limit = limit_threads(o->threads);
     ensure_writable_dir(o->out);

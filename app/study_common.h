@@ -9,9 +9,28 @@
 
 #include <fmt/format.h>
 
+#include "app/cli_common.h"
 #include "sim/util/atomic_file.h"
 
 namespace mpsfx::cli {
+
+// The options every study takes: the base scene, the output folder, a machine label for the chart, a quick
+// subset, redrawing from a stored CSV, and --threads.
+struct StudyOptions {
+  std::string scene, out = "docs/study", machine, replot;
+  bool quick = false;
+  int threads = 0;
+};
+
+inline void add_study_options(CLI::App& cmd, StudyOptions& o, const std::string& scene_help,
+                              const std::string& quick_help) {
+  cmd.add_option("--scene", o.scene, scene_help);
+  cmd.add_option("-o,--out", o.out, "output folder for CSV, data and chart");
+  cmd.add_option("--machine", o.machine, "machine description printed on the chart");
+  cmd.add_flag("--quick", o.quick, quick_help);
+  cmd.add_option("--replot", o.replot, "redraw the chart from a CSV this study wrote, without running");
+  add_threads_option(cmd, o.threads);
+}
 
 // Flags the non-dominated rows among those `in` accepts: no other accepted row is at least as cheap and as
 // accurate, and better in one of the two.

@@ -168,21 +168,15 @@ void write_outputs(const std::vector<Row>& rows, const fs::path& out, const std:
 }  // namespace
 
 void add_study_dambreak(CLI::App& study, int& exit_code) {
-  struct Opts {
-    std::string scene = "scenes/dambreak_2d.json", out = "docs/study", refs, machine, replot;
-    bool quick = false;
-    int threads = 0;
+  struct Opts : StudyOptions {
+    std::string refs;
   };
   auto o = std::make_shared<Opts>();
+  o->scene = "scenes/dambreak_2d.json";
   CLI::App* cmd = study.add_subcommand("dambreak", "2D dam break: resolution x PPE source x Laplacian x solver x "
                                                    "Courant x tolerance, error vs cost");
-  cmd->add_option("--scene", o->scene, "base scene (a 0.15 m column, n^2 = 2)");
-  cmd->add_option("-o,--out", o->out, "output folder for CSV, data and chart");
+  add_study_options(*cmd, *o, "base scene (a 0.15 m column, n^2 = 2)", "a 5-run subset (for smoke tests)");
   cmd->add_option("--refs", o->refs, "reference data folder (default ../shared/refs)");
-  cmd->add_option("--machine", o->machine, "machine description printed on the chart");
-  cmd->add_flag("--quick", o->quick, "a 5-run subset (for smoke tests)");
-  cmd->add_option("--replot", o->replot, "redraw the chart from a CSV this study wrote, without running");
-  add_threads_option(*cmd, o->threads);
   cmd->callback([o, &exit_code]() {
     const auto limit = limit_threads(o->threads);
     if (!o->replot.empty()) {

@@ -26,8 +26,11 @@ TEST(BubbleScene, PaperParticleCounts) {
   EXPECT_EQ(nw, 756u);
   EXPECT_EQ(na, 60u);
   EXPECT_EQ(nwall, 416u);
-  EXPECT_EQ(scene.surface_tension.model, "nomura2001");
+  EXPECT_EQ(scene.surface_tension.model, "csf_brackbill1992");
   EXPECT_TRUE(scene.bubble.enabled);
+  const auto nomura = test::load_repo_scene("scenes/bubble_nomura.json");
+  EXPECT_EQ(nomura.surface_tension.model, "nomura2001");
+  EXPECT_EQ(build_particles<2>(nomura).size(), p.size());
   const auto none = test::load_repo_scene("scenes/bubble_no_tension.json");
   EXPECT_EQ(none.surface_tension.model, "none");
   const auto fine = test::load_repo_scene("scenes/bubble_fine.json");

@@ -162,6 +162,120 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
   }
 }
 
+// Second moment difference <x^2> - <y^2> of the fluid particles about their centroid: zero for a circle, the
+// amplitude of the mode-2 shape oscillation otherwise.
+double mode2_moment(const mps::Particles<2>& p) {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid) { c += p.x[i]; ++n; }
+  c /= n;
+  double m = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid) {
+      const Eigen::Vector2d d = p.x[i] - c;
+      m += d.x() * d.x() - d.y() * d.y();
+    }
+  return m / n;
+}
+
+// Oscillating free 2D drop (R = 0.2, sigma = 1, rho = 1; reference row "Free 2D drop", mode 2: period 0.2294 s,
+// Lamb/Rayleigh omega^2 = n (n^2 - 1) sigma / (rho R^3)). Started round with the divergence-free straining flow
+// v = eps (x, -y), eps = 4/s, so the shape moment <x^2> - <y^2> goes as sin(omega t): its zero crossings after the
+// start are at T/2 and T. The period is taken from the first and third crossings (t = T/2 and 3T/2).
+TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
+  const auto ref = free_drop_ref(2);
+  // CSF only: the count model's free drop is not held by its tension (StaticDropLaplaceJump: -83..-95%), and its
+  // square drop breaks up (below); its measured mode-2 "period" (0.210 s) is not a capillary oscillation.
+  for (const std::string model : {"csf_brackbill1992"}) {
+    auto j = test::drop_json(0.025, ref.R, ref.sigma, ref.rho_in, 0.005, model);
+    auto scene = test::scene_from(j);
+    Simulation<2> sim(scene);
+    auto& p = sim.solver().particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid) p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
+    std::vector<double> crossings;
+    double prev = mode2_moment(p), t_prev = 0;
+    bool diverged = false;
+    try {
+      while (sim.time() < 2.2 * ref.period && crossings.size() < 3) {
+        sim.advance_to(sim.time() + 0.002);
+        const double m = mode2_moment(p);
+        // The moment starts at 0 and grows; a crossing is a sign change after the first 0.02 s.
+        if (sim.time() > 0.02 && (m > 0) != (prev > 0))
+          crossings.push_back(t_prev + (sim.time() - t_prev) * prev / (prev - m));
+        prev = m;
+        t_prev = sim.time();
+      }
+    } catch (const DivergenceError&) {
+      diverged = true;
+    }
+    ASSERT_FALSE(diverged) << model;
+    ASSERT_GE(crossings.size(), 3u) << model << ": no oscillation";
+    const double period = crossings[2] - crossings[0];
+    std::printf("oscillating drop %s: crossings at %.4f %.4f %.4f s, period %.4f s (Lamb %.4f s), error %+.1f%%\n",
+                model.c_str(), crossings[0], crossings[1], crossings[2], period, ref.period,
+                100 * (period - ref.period) / ref.period);
+    // Measured (2026-12-14): 0.3187 s, +39%. The CSF tension of this drop is 32% weak (StaticDropLaplaceJump at
+    // R/l0 = 8), which alone lengthens the period by 1/sqrt(0.68) = +21%; the tolerance (45%) holds the measured
+    // state, so a change that makes it worse fails.
+    EXPECT_GT(period, ref.period) << model;
+    EXPECT_LT(period, 1.45 * ref.period) << model;
+  }
+}
+
+// A square drop (side 2R = 0.4, sigma = 1, rho = 1, viscosity 0.05) relaxes to a circle: the spread of the outer
+// particles' distance from the centroid (std / mean over the particles within l0 of the outermost ring) falls from
+// the square's to near a circle's, and the spurious currents left at t = 1 s stay small against the capillary
+// speed sqrt(sigma / (rho R)).
+TEST(SurfaceTension, SquareDropRelaxesToACircle) {
+  const double R = 0.2, l0 = 0.025, sigma = 1.0;
+  auto spread = [&](const mps::Particles<2>& p) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    int n = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid) { c += p.x[i]; ++n; }
+    c /= n;
+    // Outer particles: the free-surface ring, found as the particles with fewer than 3/4 of a full neighbourhood
+    // within 2.1 l0 (counted here, independent of the solver's flags).
+    std::vector<double> r;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      int k = 0;
+      for (std::size_t j = 0; j < p.size(); ++j) k += j != i && (p.x[j] - p.x[i]).norm() < 2.1 * l0;
+      if (k < 9) r.push_back((p.x[i] - c).norm());
+    }
+    double mean = 0, var = 0;
+    for (double x : r) mean += x;
+    mean /= r.size();
+    for (double x : r) var += (x - mean) * (x - mean);
+    return std::sqrt(var / r.size()) / mean;
+  };
+  // CSF only: the count model's free square drop breaks up (measured spread 0.11 -> 0.71, |v|max 1.0 m/s).
+  for (const std::string model : {"csf_brackbill1992"}) {
+    auto scene = test::scene_from(test::drop_json(l0, R, sigma, 1.0, 0.05, model, "box"));
+    Simulation<2> sim(scene);
+    const double s0 = spread(sim.solver().particles());
+    bool diverged = false;
+    try {
+      sim.advance_to(1.0);
+    } catch (const DivergenceError&) {
+      diverged = true;
+    }
+    ASSERT_FALSE(diverged) << model;
+    const double s1 = spread(sim.solver().particles());
+    double vmax = 0;
+    for (std::size_t i = 0; i < sim.solver().particles().size(); ++i)
+      if (sim.solver().particles().type[i] == ParticleType::Fluid) vmax = std::max(vmax, sim.solver().particles().v[i].norm());
+    const double u_cap = std::sqrt(sigma / (1.0 * R));
+    std::printf("square drop %s: radial spread %.4f -> %.4f, |v|max %.3g m/s (capillary speed %.3g)\n", model.c_str(),
+                s0, s1, vmax, u_cap);
+    // Measured: spread 0.1117 -> 0.0155, |v|max 0.201 m/s (capillary speed 2.24 m/s).
+    EXPECT_LT(s1, 0.25 * s0) << model;
+    EXPECT_LT(vmax, 0.2 * u_cap) << model;
+  }
+}
+
 // The capillary limit dt < sqrt(rho_avg l0^3 / (2 pi sigma)) is the binding one for a drop at rest; stepping
 // far past it makes capillary waves grow, which the solver reports as a DivergenceError (never a silent result).
 TEST(SurfaceTension, TimeStepPastCapillaryLimitIsDetected) {
