@@ -73,9 +73,12 @@ void MpsSolver<D>::assemble_projection(double dt) {
   x_.resize(Eigen::Index(m));
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
-    const double s = beta * (p_.n[k] - cn_.n0) / (cn_.n0 * dt);
+    // A wall particle with no fluid within re_gradient has an empty row: no velocity can change its divergence,
+    // so it asks for none (its pressure, then 0, moves nothing either way).
+    const bool empty = div_.outerIndexPtr()[r + 1] == div_.outerIndexPtr()[r];
+    const double s = empty ? 0.0 : beta * (p_.n[k] - cn_.n0) / (cn_.n0 * dt);
     b_[Eigen::Index(r)] = (s - du[Eigen::Index(r)]) / dt;
-    x_[Eigen::Index(r)] = p_.p[k];  // warm start
+    x_[Eigen::Index(r)] = empty ? 0.0 : p_.p[k];  // warm start
   }
 }
 
