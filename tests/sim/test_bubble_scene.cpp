@@ -205,7 +205,7 @@ TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
   survey();
   ASSERT_EQ(gas, 60u);
   EXPECT_NEAR(psum / double(gas), 1000.0 * 9.81 * (0.034 - 0.006), 0.05 * 274.7);
-  // By t = 0.014 s the bubble's interface has spread (the open problem of issue 5) and some gas particles fail
+  // With the Laplacian PPE, by t = 0.014 s the bubble's interface has spread and some gas particles fail
   // the free-surface test; none of them may become Dirichlet.
   try {
     while (sim.time() < 0.0145 && exposed == 0) {
