@@ -41,6 +41,9 @@ std::vector<fs::path> render_bubble(const fs::path& dir, const std::string& scen
                                  dir.string()),
                      dir);
   EXPECT_EQ(r.status, 0) << r.err;
+  // The per-frame measurements and their chart land beside the cache (gnuplot is installed by scripts/setup.sh).
+  EXPECT_TRUE(fs::exists(dir / "bubble_metrics.csv"));
+  EXPECT_TRUE(fs::exists(dir / "bubble_metrics.png"));
   std::vector<fs::path> out;
   for (int f : {12, 24}) {
     r = run_mpsfx(fmt::format("surface {} --frames {} --threads 2", dir.string(), f), dir);
