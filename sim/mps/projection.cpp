@@ -17,6 +17,7 @@
 #include <Eigen/Sparse>
 
 #include "sim/mps/solver.h"
+#include "sim/util/error.h"
 
 namespace mpsfx::mps {
 
@@ -71,13 +72,20 @@ void MpsSolver<D>::assemble_projection(double dt) {
   const double beta = s_.source == SolverSettings::Source::TanakaMasunaga2010 ? s_.mixed_gamma : s_.relaxation;
   b_.resize(Eigen::Index(m));
   x_.resize(Eigen::Index(m));
+  const bool by_position = s_.projection_density == SolverSettings::ProjectionDensity::Position;
+  if (by_position) density_rhs_.resize(Eigen::Index(m));
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
     // A wall particle with no fluid within re_gradient has an empty row: no velocity can change its divergence,
     // so it asks for none (its pressure, then 0, moves nothing either way).
     const bool empty = div_.outerIndexPtr()[r + 1] == div_.outerIndexPtr()[r];
     const double s = empty ? 0.0 : beta * (p_.n[k] - cn_.n0) / (cn_.n0 * dt);
-    b_[Eigen::Index(r)] = (s - du[Eigen::Index(r)]) / dt;
+    if (by_position) {
+      density_rhs_[Eigen::Index(r)] = s * dt;  // the displacement's divergence
+      b_[Eigen::Index(r)] = -du[Eigen::Index(r)] / dt;
+    } else {
+      b_[Eigen::Index(r)] = (s - du[Eigen::Index(r)]) / dt;
+    }
     x_[Eigen::Index(r)] = empty ? 0.0 : p_.p[k];  // warm start
   }
 }
@@ -96,6 +104,17 @@ void MpsSolver<D>::correct_projection(double dt) {
     p_.v[i] += dv;
     p_.x[i] += dt * dv;
   }
+  if (s_.projection_density != SolverSettings::ProjectionDensity::Position || row_particle_.empty()) return;
+  // The density correction as a displacement only (no velocity): (A + eps diag A) q = s dt, dx = M^-1 D^T q.
+  SparseMatrix Ae = A_;
+  for (Eigen::Index r = 0; r < Ae.outerSize(); ++r) Ae.coeffRef(r, r) *= 1.0 + s_.density_regularisation;
+  if (!density_solver_) density_solver_ = make_linear_solver(s_.linear_solver, s_.tolerance, s_.max_iterations);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(density_rhs_.size());
+  const SolveStats st = density_solver_->solve(Ae, density_rhs_, q);
+  if (!st.converged) throw DivergenceError("the projection's density correction did not converge");
+  const Eigen::VectorXd dx = minv_.cwiseProduct(div_.transpose() * q);
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (vel_index_[i] >= 0) p_.x[i] += dx.segment<D>(Eigen::Index(vel_index_[i]) * D);
 }
 
 template void MpsSolver<2>::assemble_projection(double);

@@ -57,6 +57,12 @@ struct SolverSettings {
   // (sim/mps/projection.cpp); there ppe_density pair_mean means M holds the interface-smoothed densities.
   enum class PpeOperator { Laplacian, Projection };
   PpeOperator ppe_operator = PpeOperator::Laplacian;
+  // Projection only: where the density source acts. "velocity": s enters D u = s (default). "position": D u = 0
+  // exactly and the number density is corrected by a displacement M^-1 D^T q with (A + eps diag A) q = s dt,
+  // eps = density_regularisation, which bounds the part of s that no displacement can reach.
+  enum class ProjectionDensity { Velocity, Position };
+  ProjectionDensity projection_density = ProjectionDensity::Velocity;
+  double density_regularisation = 0.1;
   double shifting = 0.0;  // C of the Fickian particle shift (solver.cpp shift_particles); 0 = off  // eps: projection matrix + eps x the Laplacian PPE matrix
   // Interface density smoothing (two_phase.h, pair_mean only): a particle's own density weighs like this many
   // nearest neighbours.
@@ -218,7 +224,8 @@ private:
   std::vector<Vec> dv_;
   // Projection: divergence matrix (PPE rows x D * fluid particles), 1/rho per velocity component, u*.
   Eigen::SparseMatrix<double, Eigen::RowMajor> div_;
-  Eigen::VectorXd minv_, ustar_;
+  Eigen::VectorXd minv_, ustar_, density_rhs_;
+  std::unique_ptr<LinearSolver> density_solver_;
   std::vector<int> vel_index_;
 };
 

@@ -50,6 +50,9 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
                                                                                       : S::PpeDensity::PairMean;
   s.ppe_operator = p.choice("ppe_operator", "laplacian", {"laplacian", "projection"}) == "projection"
                        ? S::PpeOperator::Projection : S::PpeOperator::Laplacian;
+  s.projection_density = p.choice("projection_density", "velocity", {"velocity", "position"}) == "position"
+                             ? S::ProjectionDensity::Position : S::ProjectionDensity::Velocity;
+  s.density_regularisation = p.number("density_regularisation", 0.1, Range::closed(0, 100));
   s.shifting = p.number("shifting", 0.0, Range::closed(0, 1));
   s.density_smoothing_self = p.number("density_smoothing_self", 1.0, Range{0.0, 1e6, false, true});
   s.re_number_density = p.number("re_number_density", 2.1, Range{1.0, 6.0, true, false});

@@ -1,0 +1,35 @@
+// Long validation (ctest -L long): the bubble at half the paper's spacing (l0 = 0.5 mm, 248 gas particles,
+// Courant 0.1). With the density source in the velocity (the scenes' default, projection_density "velocity") the
+// projection diverges within 0.015 s: the part of the source outside the range of D asks for unbounded pressure.
+// Correcting the density by a regularised displacement instead ("position") runs, and the bubble stays one body.
+// Measured (2026-12-14, 1 thread): velocity DivergenceError at t = 0.015 s; position survives 0.04 s with 247 of
+// 248 gas particles in the largest cluster at 0.03 s (164 s of stepping for 0.04 s).
+#include <gtest/gtest.h>
+
+#include "bubble_fixtures.h"
+#include "sim/validation/bubble.h"
+
+using namespace mpsfx;
+
+namespace {
+SceneSpec refined(const std::string& mode) {
+  auto j = test::load_repo_scene("scenes/bubble.json").json;
+  j.erase("render");
+  j["l0"] = 0.0005;
+  j["solver"]["courant"] = 0.1;
+  j["solver"]["projection_density"] = mode;
+  return test::scene_from(j);
+}
+}  // namespace
+
+TEST(BubbleRefinementLong, DensityByPositionKeepsHalfSpacingStable) {
+  const auto v = validation::run_bubble_rise(refined("velocity"), 0.03);
+  EXPECT_TRUE(v.diverged) << "the velocity-source projection now survives at l0 = 0.5 mm: update this test";
+  const auto p = validation::run_bubble_rise(refined("position"), 0.03);
+  ASSERT_FALSE(p.diverged) << p.diagnosis;
+  ASSERT_FALSE(p.frames.empty());
+  const auto& last = p.frames.back();
+  EXPECT_EQ(last.gas_particles, 248u);
+  EXPECT_GE(last.largest, 240u);
+  EXPECT_GT(last.centroid[1], p.frames.front().centroid[1]);  // rising
+}
