@@ -132,19 +132,11 @@ void write_csv(const std::vector<Row>& rows, const fs::path& out) {
 
 // Rows back from bubble_study.csv (for --replot).
 std::vector<Row> read_csv(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string(), "", "cannot open study CSV");
-  std::string line;
-  std::getline(in, line);
-  if (line + "\n" != csv_header()) throw InputError(file.string(), "header", "not a bubble_study.csv");
+  std::string header = csv_header();
+  header.pop_back();  // the newline
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const auto q = line.find('"', 1);
-    std::vector<std::string> f;
-    std::stringstream ss(line.substr(q + 2));
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (f.size() < 18) throw InputError(file.string(), line.substr(1, q - 1), "row has too few columns");
+  for (const auto& c : read_study_csv(file, 18, header)) {
+    const auto& f = c.fields;
     Row r;
     r.c = {std::stod(f[0]), f[1], f[2], std::stod(f[3])};
     r.particles = std::stoul(f[4]);
@@ -238,10 +230,7 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
       const SceneSpec s = parse_scene(Params::from_json(j, o->scene));
       const auto rise = validation::run_bubble_rise(s, 0.2);
       r.particles = 0;
-      {
-        Simulation<2> probe(s);
-        for (const auto t : probe.solver().particles().type) r.particles += t == ParticleType::Fluid;
-      }
+      for (const auto t : build_particles<2>(s).type) r.particles += t == ParticleType::Fluid;
       r.rise = rise.rise_velocity;
       r.rise_exact = validation::collins_rise_velocity(9.81, R);
       r.rise_err = std::abs(r.rise - r.rise_exact) / r.rise_exact;

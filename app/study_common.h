@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,7 @@
 
 #include "app/cli_common.h"
 #include "sim/util/atomic_file.h"
+#include "sim/util/error.h"
 
 namespace mpsfx::cli {
 
@@ -30,6 +32,42 @@ inline void add_study_options(CLI::App& cmd, StudyOptions& o, const std::string&
   cmd.add_flag("--quick", o.quick, quick_help);
   cmd.add_option("--replot", o.replot, "redraw the chart from a CSV this study wrote, without running");
   add_threads_option(cmd, o.threads);
+}
+
+// A row of a study CSV: the quoted label (first column, no commas inside) and the columns after it, unquoted.
+struct StudyCsvRow {
+  int line = 0;
+  std::string label;
+  std::vector<std::string> fields;
+};
+
+// Reads a CSV a study wrote (for --replot): a header line, then rows with at least `min_fields` columns after the
+// label. `header` non-empty: the first line must equal it. Errors name the file and the line.
+inline std::vector<StudyCsvRow> read_study_csv(const std::filesystem::path& file, std::size_t min_fields,
+                                               const std::string& header = "") {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string(), "", "cannot open study CSV");
+  std::string line;
+  std::getline(in, line);
+  if (!header.empty() && line != header) throw InputError(file.string(), "header", "not the CSV of this study");
+  std::vector<StudyCsvRow> rows;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    StudyCsvRow r;
+    r.line = n;
+    std::stringstream ss(line);
+    bool first = true;
+    for (std::string x; std::getline(ss, x, ',');) {
+      if (x.size() >= 2 && x.front() == '"' && x.back() == '"') x = x.substr(1, x.size() - 2);
+      if (first) r.label = x;
+      else r.fields.push_back(x);
+      first = false;
+    }
+    if (r.fields.size() < min_fields)
+      throw InputError(file.string(), fmt::format("line {}", n), "row has too few columns");
+    rows.push_back(std::move(r));
+  }
+  return rows;
 }
 
 // Flags the non-dominated rows among those `in` accepts: no other accepted row is at least as cheap and as

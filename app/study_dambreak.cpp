@@ -122,20 +122,11 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
 
 // Rows back from a CSV this study wrote (for --replot).
 std::vector<Row> read_csv(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string(), "", "cannot open study CSV");
   std::vector<Row> rows;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
+  for (const auto& c : read_study_csv(file, 18)) {
+    const auto& f = c.fields;
     Row r;
-    const auto q = line.find('"', 1);
-    r.c.label = line.substr(1, q - 1);
-    std::vector<std::string> f;
-    std::stringstream ss(line.substr(q + 2));
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (f.size() < 18) throw InputError(file.string(), r.c.label, "row has too few columns");
+    r.c.label = c.label;
     r.m.stats.wall_seconds = std::stod(f[9]);
     r.m.front_rms = std::stod(f[13]);
     r.m.front_rms_shifted = std::stod(f[14]);

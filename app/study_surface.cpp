@@ -231,32 +231,23 @@ double volume_drift(const SurfaceSettings& s, double l0, const std::vector<std::
 
 // Rows back from a CSV this study wrote (for --replot).
 std::vector<Row> read_csv(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string(), "", "cannot open study CSV");
   std::vector<Row> rows;
-  std::string line;
-  std::getline(in, line);
-  for (int n = 2; std::getline(in, line); ++n) {
-    if (line.empty()) continue;
-    // Quoted fields (label, filters) hold no commas.
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x.size() >= 2 && x.front() == '"' ? x.substr(1, x.size() - 2) : x);
-    if (f.size() < 19) throw InputError(file.string(), fmt::format("line {}", n), "row has too few columns");
+  for (const auto& c : read_study_csv(file, 18)) {
+    const auto& f = c.fields;
     Row r;
-    r.c.label = f[0];
-    r.c.s.method = f[1] == "mc" ? Method::MarchingCubes : Method::LevelSet;
-    r.c.s.voxel = std::stod(f[2]);
-    r.particles = std::stoul(f[6]);
-    r.seconds = std::stod(f[7]);
-    r.q.ball_volume_error = std::stod(f[9]);
-    r.q.ball_area_error = std::stod(f[10]);
-    r.q.flatness = std::stod(f[11]);
-    r.q.face_offset = std::stod(f[12]);
-    r.q.alignment_spread = std::stod(f[13]);
-    r.q.roughness = std::stod(f[14]);
-    r.drift = std::stod(f[15]);
-    r.q.closed = f[16] == "1";
+    r.c.label = c.label;
+    r.c.s.method = f[0] == "mc" ? Method::MarchingCubes : Method::LevelSet;
+    r.c.s.voxel = std::stod(f[1]);
+    r.particles = std::stoul(f[5]);
+    r.seconds = std::stod(f[6]);
+    r.q.ball_volume_error = std::stod(f[8]);
+    r.q.ball_area_error = std::stod(f[9]);
+    r.q.flatness = std::stod(f[10]);
+    r.q.face_offset = std::stod(f[11]);
+    r.q.alignment_spread = std::stod(f[12]);
+    r.q.roughness = std::stod(f[13]);
+    r.drift = std::stod(f[14]);
+    r.q.closed = f[15] == "1";
     rows.push_back(r);
   }
   return rows;
