@@ -5,6 +5,7 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
+#include <tbb/parallel_for.h>
 
 namespace mpsfx::mps {
 namespace {
@@ -17,7 +18,116 @@ double relative_residual(const SparseMatrix& A, const Eigen::VectorXd& b, const 
   return nb > 0 ? (A * x - b).norm() / nb : (A * x).norm();
 }
 
-// Eigen's CG over the full symmetric matrix with the preconditioner P.
+}  // namespace
+
+class ParallelSpmv;
+}  // namespace mpsfx::mps
+
+namespace Eigen::internal {
+template <>
+struct traits<mpsfx::mps::ParallelSpmv> : public traits<mpsfx::mps::SparseMatrix> {};
+}  // namespace Eigen::internal
+
+namespace mpsfx::mps {
+
+// A's product with a vector, row-parallel (TBB): Eigen's own sparse product is serial unless Eigen is built with
+// OpenMP, whose barriers cost more than the product on shared cores (docs/performance.md). A is symmetric with both
+// triangles stored, so its compressed columns are also its rows; each row is summed in stored order by one thread,
+// so the product does not depend on the thread count.
+class ParallelSpmv : public Eigen::EigenBase<ParallelSpmv> {
+public:
+  using Scalar = double;
+  using RealScalar = double;
+  using StorageIndex = int;
+  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic, IsRowMajor = false };
+  explicit ParallelSpmv(const SparseMatrix& A) : A_(&A) {}
+  Eigen::Index rows() const { return A_->rows(); }
+  Eigen::Index cols() const { return A_->cols(); }
+  const SparseMatrix& matrix() const { return *A_; }
+  template <class Rhs>
+  Eigen::Product<ParallelSpmv, Rhs, Eigen::AliasFreeProduct> operator*(const Eigen::MatrixBase<Rhs>& x) const {
+    return Eigen::Product<ParallelSpmv, Rhs, Eigen::AliasFreeProduct>(*this, x.derived());
+  }
+  // dst += alpha A x
+  template <class Dest, class Rhs>
+  void add_product(Dest& dst, const Rhs& x, double alpha) const {
+    const int* outer = A_->outerIndexPtr();
+    const int* inner = A_->innerIndexPtr();
+    const double* val = A_->valuePtr();
+    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, A_->rows(), 512), [&](const auto& r) {
+      for (Eigen::Index i = r.begin(); i != r.end(); ++i) {
+        double s = 0.0;
+        for (int q = outer[i]; q < outer[i + 1]; ++q) s += val[q] * x.coeff(inner[q]);
+        dst.coeffRef(i) += alpha * s;
+      }
+    });
+  }
+
+private:
+  const SparseMatrix* A_;
+};
+
+}  // namespace mpsfx::mps
+
+namespace Eigen::internal {
+template <class Rhs>
+struct generic_product_impl<mpsfx::mps::ParallelSpmv, Rhs, SparseShape, DenseShape, GemvProduct>
+    : generic_product_impl_base<mpsfx::mps::ParallelSpmv, Rhs, generic_product_impl<mpsfx::mps::ParallelSpmv, Rhs>> {
+  template <class Dest>
+  static void scaleAndAddTo(Dest& dst, const mpsfx::mps::ParallelSpmv& lhs, const Rhs& rhs, const double& alpha) {
+    lhs.add_product(dst, rhs, alpha);
+  }
+};
+}  // namespace Eigen::internal
+
+namespace mpsfx::mps {
+namespace {
+
+// Eigen's preconditioners read the matrix itself; these take it out of the product wrapper.
+class JacobiPreconditioner {
+public:
+  using StorageIndex = int;
+  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
+  JacobiPreconditioner() = default;
+  template <class M> explicit JacobiPreconditioner(const M& m) { compute(m); }
+  JacobiPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
+  JacobiPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
+  JacobiPreconditioner& compute(const ParallelSpmv& m) {
+    const Eigen::VectorXd d = m.matrix().diagonal();
+    inv_ = (d.array() != 0.0).select(d.cwiseInverse(), 1.0);
+    return *this;
+  }
+  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const { return inv_.cwiseProduct(b); }
+  Eigen::ComputationInfo info() const { return Eigen::Success; }
+  Eigen::Index rows() const { return inv_.size(); }
+  Eigen::Index cols() const { return inv_.size(); }
+
+private:
+  Eigen::VectorXd inv_;
+};
+
+template <class Inner>
+class MatrixPreconditioner {
+public:
+  using StorageIndex = int;
+  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
+  MatrixPreconditioner() = default;
+  MatrixPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
+  MatrixPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
+  MatrixPreconditioner& compute(const ParallelSpmv& m) {
+    inner_.compute(m.matrix());
+    return *this;
+  }
+  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const { return inner_.solve(b); }
+  Eigen::ComputationInfo info() const { return inner_.info(); }
+  Eigen::Index rows() const { return inner_.rows(); }
+  Eigen::Index cols() const { return inner_.cols(); }
+
+private:
+  Inner inner_;
+};
+
+// Eigen's CG over the full symmetric matrix (its product row-parallel) with the preconditioner P.
 template <class Preconditioner>
 class EigenCg final : public LinearSolver {
 public:
@@ -29,7 +139,8 @@ public:
     SolveStats s;
     if (A.rows() == 0) return s;
     auto t0 = Clock::now();
-    cg_.compute(A);
+    const ParallelSpmv op(A);
+    cg_.compute(op);
     s.factor_seconds = seconds_since(t0);
     if (cg_.info() != Eigen::Success) {
       s.converged = false;
@@ -48,12 +159,13 @@ public:
 
 private:
   std::string name_;
-  Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper, Preconditioner> cg_;
+  Eigen::ConjugateGradient<ParallelSpmv, Eigen::Lower | Eigen::Upper, Preconditioner> cg_;
 };
 
 // Ordering: the particles are already sorted by cell, which is a good bandwidth-reducing order, so the
 // incomplete factorisation keeps it (NaturalOrdering) instead of paying for AMD every step.
-using IcPreconditioner = Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>;
+using IcPreconditioner =
+    MatrixPreconditioner<Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>;
 
 class Cholmod final : public LinearSolver {
 public:
@@ -85,7 +197,7 @@ private:
 
 std::unique_ptr<LinearSolver> make_linear_solver(const std::string& name, double tol, int maxit) {
   if (name == "iccg") return std::make_unique<EigenCg<IcPreconditioner>>(name, tol, maxit);
-  if (name == "cg_jacobi") return std::make_unique<EigenCg<Eigen::DiagonalPreconditioner<double>>>(name, tol, maxit);
+  if (name == "cg_jacobi") return std::make_unique<EigenCg<JacobiPreconditioner>>(name, tol, maxit);
   if (name == "cholmod") return std::make_unique<Cholmod>();
   throw std::invalid_argument("unknown linear solver: " + name);
 }

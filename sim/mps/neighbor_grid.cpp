@@ -86,6 +86,11 @@ void NeighborGrid<D>::build(const std::vector<Vec>& x, double cell_size, const s
   std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i)
     if (keys[i] != UINT32_MAX) sorted_[fill[keys[i]]++] = static_cast<std::uint32_t>(i);
+  // Positions in cell order: a neighbour search streams through them instead of gathering x[sorted_[s]].
+  xs_.resize(sorted_.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sorted_.size(), 4096), [&](const auto& r) {
+    for (std::size_t s = r.begin(); s != r.end(); ++s) xs_[s] = x[sorted_[s]];
+  });
 }
 
 template <int D>
@@ -101,21 +106,27 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
   std::vector<std::vector<std::uint32_t>> buf(nblocks);
   tbb::parallel_for(std::size_t(0), nblocks, [&](std::size_t b) {
     auto& local = buf[b];
-    local.clear();
+    std::size_t used = 0;
     for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
       if (!need[i] || !x[i].allFinite()) continue;
       const Vec xi = x[i];
-      const std::size_t before = local.size();
+      const std::size_t before = used;
       for_each_neighbor_run(cell_of(xi), [&](std::int64_t first, std::int64_t last) {
-        const std::uint32_t* s = sorted_.data() + cell_start_[first];
-        const std::uint32_t* e = sorted_.data() + cell_start_[last + 1];
-        for (; s != e; ++s) {
-          const std::uint32_t j = *s;
-          if ((x[j] - xi).squaredNorm() < r2 && j != i) local.push_back(j);
+        const std::uint32_t s0 = cell_start_[first], e = cell_start_[last + 1];
+        if (local.size() < used + (e - s0)) local.resize(2 * (used + (e - s0)));
+        // Branch-free: every candidate is written, and kept by advancing past it when it is a neighbour (about
+        // one candidate in six is: the cube of 3^D cells around a ball of radius h).
+        std::uint32_t* out_p = local.data() + used;
+        for (std::uint32_t q = s0; q != e; ++q) {
+          const std::uint32_t j = sorted_[q];
+          *out_p = j;
+          out_p += ((xs_[q] - xi).squaredNorm() < r2) & (j != i);
         }
+        used = static_cast<std::size_t>(out_p - local.data());
       });
-      out.offset[i + 1] = static_cast<std::uint32_t>(local.size() - before);
+      out.offset[i + 1] = static_cast<std::uint32_t>(used - before);
     }
+    local.resize(used);
   });
   for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
   out.index.resize(out.offset[n]);
@@ -145,7 +156,7 @@ std::vector<char> NeighborGrid<D>::mark_near(const std::vector<Vec>& x, const st
 
 template <int D>
 std::size_t NeighborGrid<D>::bytes() const {
-  return (cell_start_.capacity() + sorted_.capacity()) * sizeof(std::uint32_t);
+  return (cell_start_.capacity() + sorted_.capacity()) * sizeof(std::uint32_t) + xs_.capacity() * sizeof(Vec);
 }
 
 template <int D>

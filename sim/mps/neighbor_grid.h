@@ -55,6 +55,7 @@ private:
   Eigen::Matrix<int, D, 1> dims_;
   std::vector<std::uint32_t> cell_start_;  // size cells + 1
   std::vector<std::uint32_t> sorted_;      // particle indices ordered by cell
+  std::vector<Vec> xs_;                    // their positions, in the same order
 };
 
 // Reference: O(N^2) search, for tests.

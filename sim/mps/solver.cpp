@@ -296,6 +296,8 @@ void MpsSolver<D>::assemble_ppe(double dt) {
                         is_fluid(j) ? (smooth ? rho_s_[j] : rho(j)) : 0.0, rho_ref);
   };
   auto row_scale = [&](std::size_t i) { return own && is_fluid(i) ? rho(i) / rho_ref : 1.0; };
+  // One fluid density (or "own"): every pair's 1/rho_ij is 1/rho_ref, so the per-pair density lookups are skipped.
+  const bool uniform_rho = own || !multi_density_;
 
   std::vector<int> count(m + 1, 0);
   parallel_over(m, [&](std::size_t r) {
@@ -330,7 +332,7 @@ void MpsSolver<D>::assemble_ppe(double dt) {
         if (!has_pressure(j)) continue;
         const double r2 = (p_.x[j] - p_.x[i]).squaredNorm();
         if (r2 >= re2) continue;
-        const double c = lap_ppe_(std::sqrt(r2)) / pair_rho(i, j);
+        const double c = lap_ppe_(std::sqrt(r2)) / (uniform_rho ? rho_ref : pair_rho(i, j));
         diag += c;
         if (unknown_[j] >= 0) row.emplace_back(unknown_[j], -c);
       }
