@@ -299,13 +299,21 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   // One fluid density (or "own"): every pair's 1/rho_ij is 1/rho_ref, so the per-pair density lookups are skipped.
   const bool uniform_rho = own || !multi_density_;
 
+  // Raw arrays in the pair loops: through the members the compiler must reload every vector's data pointer after
+  // each store into the matrix (it cannot rule out aliasing), which made these loops load-bound.
+  const Vec* x = p_.x.data();
+  const ParticleType* type = p_.type.data();
+  const int* unk = unknown_.data();
+  const std::uint32_t* nidx = nl_.index.data();
+  const std::uint32_t* noff = nl_.offset.data();
   std::vector<int> count(m + 1, 0);
   parallel_over(m, [&](std::size_t r) {
     const auto i = row_particle_[r];
+    const Vec xi = x[i];
     int c = 1;
-    for (auto k = nl_.begin(i); k < nl_.end(i); ++k) {
-      const auto j = nl_.index[k];
-      c += unknown_[j] >= 0 && (p_.x[j] - p_.x[i]).squaredNorm() < re2;
+    for (auto k = noff[i]; k < noff[i + 1]; ++k) {
+      const auto j = nidx[k];
+      c += unk[j] >= 0 && (x[j] - xi).squaredNorm() < re2;
     }
     count[r + 1] = c;
   }, 256);
@@ -321,29 +329,36 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   const double alpha = s_.compressibility / (dt * dt);
   const bool mixed = s_.source == SolverSettings::Source::TanakaMasunaga2010;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 256), [&](const auto& range) {
-    std::vector<std::pair<int, double>> row;
     for (std::size_t r = range.begin(); r != range.end(); ++r) {
       const auto i = row_particle_[r];
-      row.clear();
+      const Vec xi = x[i];
       const double scale = row_scale(i);
       double diag = alpha * scale;
-      for (auto k = nl_.begin(i); k < nl_.end(i); ++k) {
-        const auto j = nl_.index[k];
-        if (!has_pressure(j)) continue;
-        const double r2 = (p_.x[j] - p_.x[i]).squaredNorm();
+      int* ip = inner + count[r];
+      double* vp = values + count[r];
+      int len = 0;
+      for (auto k = noff[i]; k < noff[i + 1]; ++k) {
+        const auto j = nidx[k];
+        if (type[j] == ParticleType::DummyWall) continue;
+        const double r2 = (x[j] - xi).squaredNorm();
         if (r2 >= re2) continue;
         const double c = lap_ppe_(std::sqrt(r2)) / (uniform_rho ? rho_ref : pair_rho(i, j));
         diag += c;
-        if (unknown_[j] >= 0) row.emplace_back(unknown_[j], -c);
+        if (unk[j] >= 0) { ip[len] = unk[j]; vp[len] = -c; ++len; }
       }
-      row.emplace_back(static_cast<int>(r), diag);
+      ip[len] = static_cast<int>(r);
+      vp[len] = diag;
+      ++len;
       // Columns must ascend. Neighbour lists follow the cell order of the last sort, so rows are nearly sorted
       // already: insertion sort is linear on them.
-      for (std::size_t a = 1; a < row.size(); ++a)
-        for (std::size_t b = a; b > 0 && row[b].first < row[b - 1].first; --b) std::swap(row[b], row[b - 1]);
-      int* ip = inner + count[r];
-      double* vp = values + count[r];
-      for (const auto& [col, val] : row) { *ip++ = col; *vp++ = val; }
+      for (int a = 1; a < len; ++a) {
+        const int col = ip[a];
+        const double val = vp[a];
+        int b = a;
+        for (; b > 0 && col < ip[b - 1]; --b) { ip[b] = ip[b - 1]; vp[b] = vp[b - 1]; }
+        ip[b] = col;
+        vp[b] = val;
+      }
       const double dn = (p_.n[i] - cn_.n0) / cn_.n0;
       double src;
       if (mixed) {
