@@ -9,7 +9,12 @@
 
 namespace mpsfx::test {
 
-inline void check_dambreak3d(const char* file) {
+// max_left: fluid particles allowed to leave the domain (the solver removes and counts them). At l0 = 0.025 the
+// sheets that run back into the 0.05 m gaps behind the column meet in the x = 0, z = 0 corner and throw a jet of a
+// few particles up it (17.8 m/s at t = 0.17 s, measured 2026-12-17); some fly over the rim and out of the tank:
+// 7-13 of 64k at every PPE tolerance tried (1e-3, 1e-4, 1e-6), so this is the model's corner jet, not a
+// leak through a wall (the wall guards keep every particle inside the tank below its rim).
+inline void check_dambreak3d(const char* file, std::size_t max_left = 0) {
   const auto scene = load_repo_scene(file);
   Simulation<3> sim(scene);
   const auto& p = sim.solver().particles();
@@ -29,9 +34,11 @@ inline void check_dambreak3d(const char* file) {
     if (k == 10) front_05 = front_position(p, scene.l0) - scene.fluids[0].box.min[0];
   }
   const double front_1 = front_position(p, scene.l0);
-  std::printf("%s: 1 s in %ld steps, %.1f s stepping; front %.2f m at 0.5 s; max interior mean n/n0 %.3f\n", file,
-              total.steps, total.wall_seconds, front_05, worst_n);
-  EXPECT_EQ(p.size(), n) << "particles lost";
+  const std::size_t left = sim.solver().removed_total();
+  std::printf("%s: 1 s in %ld steps, %.1f s stepping; front %.2f m at 0.5 s; max interior mean n/n0 %.3f; %zu left "
+              "the domain\n", file, total.steps, total.wall_seconds, front_05, worst_n, left);
+  EXPECT_EQ(p.size() + left, n) << "particles neither present nor counted as removed";
+  EXPECT_LE(left, max_left) << "fluid particles left the domain";
   EXPECT_LT(worst_n, 1.10);
   // Shallow-water dam-break theory: the front runs at most 2 sqrt(g H) = 6.3 m/s; real fronts are slower.
   // By 0.5 s it has travelled more than one column width but less than the ideal 2 sqrt(gH) t = 3.1 m.
