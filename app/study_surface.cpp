@@ -238,6 +238,8 @@ std::vector<Row> read_csv(const fs::path& file) {
     r.c.label = c.label;
     r.c.s.method = f[0] == "mc" ? Method::MarchingCubes : Method::LevelSet;
     r.c.s.voxel = std::stod(f[1]);
+    r.c.s.levelset.radius = std::stod(f[2]);
+    r.c.s.mc.kernel_radius = std::stod(f[3]);
     r.particles = std::stoul(f[5]);
     r.seconds = std::stod(f[6]);
     r.q.ball_volume_error = std::stod(f[8]);

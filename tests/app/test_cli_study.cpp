@@ -72,9 +72,27 @@ TEST(CliStudy, SurfaceReplotMakesAMissingOutputFolder) {
   const fs::path out = scratch.path() / "new" / "charts";
   const RunResult r = study("surface --replot " + csv.string() + " -o " + out.string(), scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
-  // The CSV is rewritten from the rows read back: the same number of rows.
+  // The CSV is rewritten from the rows read back: the same rows, each with its settings (method, voxel, particle
+  // radius, kernel radius, filters: the five fields after the label) as stored.
   EXPECT_EQ(csv_rows(out / "surface_study.csv", 0).first, csv_rows(csv, 0).first);
   EXPECT_TRUE(fs::exists(out / "surface_study.gp"));
+  auto settings = [](const fs::path& f) {
+    std::ifstream in(f);
+    std::string line;
+    std::vector<std::string> v;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const auto end = line.find("\",", 1);  // the label is quoted (the filters field has no commas)
+      std::size_t at = end + 1;
+      for (int k = 0; k < 5 && at != std::string::npos; ++k) at = line.find(',', at + 1);
+      v.push_back(line.substr(end + 2, at - end - 2));
+    }
+    return v;
+  };
+  const auto want = settings(csv), got = settings(out / "surface_study.csv");
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t k = 0; k < want.size(); ++k) EXPECT_EQ(got[k], want[k]) << "row " << k;
 }
 
 TEST(CliStudy, ReplotIntoAFileOrFromAMissingCsvNamesThePath) {
