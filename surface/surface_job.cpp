@@ -40,7 +40,40 @@ std::string file_safe(const std::string& name) {
 
 bool surfaced_kind(const std::string& kind) { return kind != "wall"; }
 
+// The name in an output file name "<name>_NNNN.<ext>" (at least 4 digits), or "" if it is not one of ours.
+std::string output_name(const fs::path& p, const char* ext) {
+  if (p.extension() != ext) return "";
+  const std::string stem = p.stem().string();
+  const std::size_t us = stem.rfind('_');
+  if (stem.empty() || stem[0] == '.' || us == std::string::npos || us == 0 || stem.size() - us - 1 < 4) return "";
+  for (std::size_t k = us + 1; k < stem.size(); ++k)
+    if (!std::isdigit(static_cast<unsigned char>(stem[k]))) return "";
+  return stem.substr(0, us);
+}
+
 }  // namespace
+
+std::size_t remove_foreign_outputs(const fs::path& dir, const std::set<std::string>& fluids,
+                                   const std::set<std::string>& solids, std::map<std::string, std::size_t>& removed) {
+  std::size_t n = 0;
+  auto sweep = [&](const fs::path& sub, const char* ext, bool meshes) {
+    std::error_code ec;
+    if (!fs::is_directory(sub, ec)) return;
+    std::vector<std::pair<fs::path, std::string>> doomed;
+    for (const auto& e : fs::directory_iterator(sub, ec)) {
+      if (!e.is_regular_file()) continue;
+      const std::string name = output_name(e.path(), ext);
+      if (name.empty() || fluids.count(name)) continue;
+      if (meshes && name.rfind("solid_", 0) == 0 && solids.count(name.substr(6))) continue;
+      doomed.emplace_back(e.path(), name);
+    }
+    for (const auto& [path, name] : doomed)
+      if (fs::remove(path, ec)) { ++removed[name]; ++n; }
+  };
+  sweep(dir / "mesh", ".ply", true);
+  sweep(dir / "levelset", ".vdb", false);
+  return n;
+}
 
 fs::path mesh_path(const fs::path& dir, const std::string& material, int frame) {
   return dir / "mesh" / fmt::format("{}_{:04d}.ply", file_safe(material), frame);
@@ -118,6 +151,16 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
   ensure_writable_dir(opt.dir / "levelset");
 
   SurfaceJobReport report;
+  {
+    std::set<std::string> fluids, solid_names;
+    for (std::size_t m : surfaced) fluids.insert(file_safe(manifest.materials[m].name));
+    for (const auto& s : solids) solid_names.insert(file_safe(s.name));
+    std::map<std::string, std::size_t> removed;
+    report.removed_files = remove_foreign_outputs(opt.dir, fluids, solid_names, removed);
+    for (const auto& [name, count] : removed)
+      warn(fmt::format("{}: removed {} mesh/level-set file(s) of '{}', which this cache's scene no longer has",
+                       opt.dir.string(), count, name));
+  }
   report.settings = settings;
   report.frames_in_parallel = in_flight;
   report.calibration_offset = rec.calibration().levelset_offset;

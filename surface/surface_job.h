@@ -6,7 +6,9 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -31,6 +33,7 @@ struct SurfaceJobReport {
   std::size_t empty_meshes = 0;
   std::size_t solid_meshes = 0;
   std::size_t triangles = 0;      // over all material meshes
+  std::size_t removed_files = 0;  // outputs of names the scene no longer has (remove_foreign_outputs)
   std::size_t frames_in_parallel = 1;
   double seconds = 0.0;
   SurfaceSettings settings;       // after overrides
@@ -45,6 +48,13 @@ struct SurfaceJobReport {
 // before an error keep their complete files; no file is ever partly written.
 SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<FrameRecord>& frames,
                                  const SurfaceJobOptions& options);
+
+// Deletes DIR/mesh/<name>_NNNN.ply, DIR/mesh/solid_<name>_NNNN.ply and DIR/levelset/<name>_NNNN.vdb whose name
+// (file-safe, as below) is not among `fluids` / `solids`: meshes of a material or wall removed from the scene,
+// which the renderer would otherwise still draw. Other files are left alone. Counts per name in `removed`;
+// returns the total. run_surface_job calls it first, with the names of the cache's scene.
+std::size_t remove_foreign_outputs(const std::filesystem::path& dir, const std::set<std::string>& fluids,
+                                   const std::set<std::string>& solids, std::map<std::string, std::size_t>& removed);
 
 // Output names: DIR/mesh/<name>_NNNN.ply, DIR/levelset/<name>_NNNN.vdb, DIR/mesh/solid_<name>_NNNN.ply.
 // Characters other than letters, digits, '-' and '_' in a name become '_'.

@@ -168,6 +168,26 @@ TEST_F(CliSurface, BothMethodsWriteMeshesLevelSetsAndSolids) {
   }
 }
 
+TEST_F(CliSurface, OutputsOfNamesTheSceneNoLongerHasAreRemoved) {
+  // Left by an earlier run whose scene had a material 'oil' and a wall 'lid': the renderer would draw them.
+  write_3d({{"method", "mc"}});
+  fs::create_directories(dir / "mesh");
+  fs::create_directories(dir / "levelset");
+  for (const char* f : {"mesh/oil_0000.ply", "mesh/oil_0002.ply", "mesh/solid_lid_0001.ply", "levelset/oil_0000.vdb",
+                        "mesh/notes.txt", "mesh/water_final.ply"})
+    std::ofstream(dir / f) << "x";
+  const RunResult r = mpsfx("surface " + dir.string() + " --frames 0:0");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"mesh/oil_0000.ply", "mesh/oil_0002.ply", "mesh/solid_lid_0001.ply", "levelset/oil_0000.vdb"})
+    EXPECT_FALSE(fs::exists(dir / f)) << f;
+  EXPECT_NE(r.err.find("removed 3 mesh/level-set file(s) of 'oil'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("of 'solid_lid'"), std::string::npos) << r.err;
+  // Files that are not outputs, and the current ones, stay.
+  for (const char* f : {"mesh/notes.txt", "mesh/water_final.ply", "mesh/water_0000.ply", "mesh/air_0000.ply",
+                        "mesh/solid_tank_0000.ply", "levelset/water_0000.vdb"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+}
+
 TEST_F(CliSurface, FramesAndVoxelOverrideTheScene) {
   write_3d({{"method", "mc"}, {"voxel", 0.5}});
   const RunResult r = mpsfx("surface " + dir.string() + " --frames 1:1 --voxel 0.4");
