@@ -16,6 +16,7 @@ option(MPSFX_BUILD_BENCH "Build the benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Dependencies)
+include(CodeIdentity)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

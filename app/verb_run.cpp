@@ -19,6 +19,10 @@
 // failing no longer matches and is redone next time.
 // When only the surface or render block changed, the manifest's copy of the scene is refreshed, so the later
 // stages (and a later `mpsfx render DIR`) read the current blocks.
+// Code: a stage's outputs also belong to the code that made them. Each layer's sources are hashed at build time
+// (cmake/CodeIdentity.cmake); the cache records the simulator's (manifest "code_sim"), the surface and render stamps
+// their layer's, so a rebuilt mpsfx whose sim/ changed simulates again, and one whose surface/ or render/ changed
+// redoes only those stages.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,6 +35,9 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_common.h"
+#include "mpsfx/code_render.h"   // generated: each layer's code identity (cmake/CodeIdentity.cmake)
+#include "mpsfx/code_sim.h"
+#include "mpsfx/code_surface.h"
 #include "app/study_common.h"
 #include "render/frame_scene.h"
 #include "render/movie.h"
@@ -189,7 +196,10 @@ Manifest stage_simulate(const RunOpts& o, const SceneSpec& scene, const fs::path
     bool all_frames = m.frames.size() == expected;
     for (const auto& f : m.frames) all_frames = all_frames && fs::exists(cache_dir(dir) / f.file);
     const bool same_scene = simulation_part(m.scene) == simulation_part(scene.json);
-    if (complete && all_frames && same_scene) {
+    // Made by this simulator: the same sources of sim/ (a cache of an older build is simulated again).
+    const std::string code = m.extra.is_object() ? m.extra.value("code_sim", "") : "";
+    const bool same_code = code == MPSFX_CODE_SIM;
+    if (complete && all_frames && same_scene && same_code) {
       if (m.scene != scene.json) {
         m.scene = scene.json;
         m.scene_file = scene.file;
@@ -203,6 +213,9 @@ Manifest stage_simulate(const RunOpts& o, const SceneSpec& scene, const fs::path
       return m;
     }
     say("simulate", !same_scene ? "the scene changed: simulating again"
+                    : complete && all_frames
+                        ? fmt::format("the simulator changed (code {} -> {}): simulating again",
+                                      code.empty() ? "unrecorded" : code, MPSFX_CODE_SIM)
                     : !complete ? "the cache is incomplete: simulating again"
                                 : "cache frames are missing: simulating again");
   }
@@ -231,7 +244,8 @@ Manifest stage_simulate(const RunOpts& o, const SceneSpec& scene, const fs::path
 void stage_surface(const RunOpts& o, const Plan& plan, const Manifest& m) {
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path& dir = plan.dir;
-  const json settings = {{"surface", block(m.scene, "surface")}, {"materials", plan.surfaced}, {"solids", plan.solids}};
+  const json settings = {{"surface", block(m.scene, "surface")}, {"materials", plan.surfaced}, {"solids", plan.solids},
+                         {"code", MPSFX_CODE_SURFACE}};
   Stamp stamp = Stamp::read(dir / "mesh" / ".run_surface.json");
   const bool same = !o.force && stamp.same_settings(settings);
   auto outputs = [&](int frame) {
@@ -275,7 +289,8 @@ void stage_render(const RunOpts& o, const Plan& plan, const Manifest& m) {
   const render::RenderConfig cfg = render::make_render_config(req, meshes);
   json settings = {{"render", block(m.scene, "render")},
                    {"renderer", cfg.renderer},
-                   {"size", {cfg.camera.width, cfg.camera.height}}};
+                   {"size", {cfg.camera.width, cfg.camera.height}},
+                   {"code", MPSFX_CODE_RENDER}};
   if (cfg.renderer == "embree") settings["spp"] = cfg.spp;  // the preview ignores it
 
   Stamp stamp = Stamp::read(render::frames_dir(dir) / ".run_render.json");

@@ -23,6 +23,7 @@ endforeach()
 
 file(GLOB_RECURSE RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(mpsfx_render STATIC ${RENDER_SOURCES})
+mpsfx_code_identity(mpsfx_render render)
 target_include_directories(mpsfx_render PUBLIC ${PROJECT_SOURCE_DIR})
 # Trap 5: OSMesa carries its own GL entry points; nothing may link libGL before it.
 # OSMesa is public so that bench_render can time a plain OpenGL draw beside the preview in one process.

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "mpsfx/code_sim.h"  // generated (cmake/CodeIdentity.cmake)
 #include "sim/cache/cache.h"
 #include "sim/diagnostics/bubble_metrics.h"
 #include "sim/scene/interfaces.h"
@@ -26,6 +27,7 @@ RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
   man.scene_file = scene.file;
   man.scene_hash = fs::exists(scene.file) ? hash_file(scene.file) : "";
   man.scene = scene.json;
+  man.extra["code_sim"] = MPSFX_CODE_SIM;  // which simulator made the cache (`mpsfx run` redoes it on a change)
   man.dimension = D;
   man.l0 = scene.l0;
   man.fps = scene.fps;

@@ -170,6 +170,33 @@ TEST(CliRun, RunsEveryStageThenOnlyWhatIsStale) {
   EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
   EXPECT_EQ(changed(before, times(out)).size(), 1u + 6 + 3 + 1);  // manifest refreshed, no cache frame
 
+  // Outputs made by other code (as after rebuilding mpsfx with a changed layer): a surface stamp recording another
+  // surface/ identity redoes the surface and render stages only; a cache recording another simulator is
+  // simulated again (a cache from before identities were recorded counts as other code).
+  {
+    const fs::path stamp = out / "mesh" / ".run_surface.json";
+    nlohmann::json st = nlohmann::json::parse(std::ifstream(stamp));
+    ASSERT_TRUE(st["settings"].contains("code")) << st.dump();
+    st["settings"]["code"] = "0000000000000000";
+    std::ofstream(stamp) << st.dump();
+  }
+  r = run_mpsfx(args + " --size 32x24 --no-movie", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: simulate up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  3 frame(s)")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
+  {
+    mpsfx::Manifest m = mpsfx::read_manifest(out);
+    ASSERT_TRUE(m.extra.contains("code_sim")) << m.extra.dump();
+    m.extra.erase("code_sim");
+    mpsfx::write_manifest(out, m);
+  }
+  r = run_mpsfx(args + " --size 32x24", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "the simulator changed (code unrecorded -> ")) << r.err;
+  EXPECT_TRUE(mpsfx::read_manifest(out).extra.contains("code_sim"));
+  EXPECT_TRUE(has(r.err, "run: surface  3 frame(s)")) << r.err;
+
   // --force redoes everything: every file is written again.
   before = times(out);
   r = run_mpsfx(args + " --size 32x24 --force", s.path());
