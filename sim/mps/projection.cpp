@@ -12,8 +12,25 @@
 // particle 800x lighter than its water neighbours (the Laplacian form of the PPE, inconsistent with the gradient,
 // does not have that bound: docs/bubble.md). s = beta (n* - n0) / (n0 dt) restores the number density
 // (beta = mixed_gamma with the mixed source, relaxation with the standard one).
+//
+// Shape correction (projection_divergence "corrected", "corrected_liquid"). On a lattice the MPS divergence of a
+// linear field is exact, since (d/n0) sum_j w_kj r_kj r_kj^T / |r_kj|^2 = I there. Particles moved by a strain rate S
+// lose that isotropy: the sum becomes tr(B)/d I + B', with B' growing like the strain, and D u = tr(B) div u + d B' : S
+// for a linear field. D u = 0 then forbids the very strain that deformed the arrangement, a locking: the
+// projection removes it every step (a Taylor-Green cell loses 79 % of its energy in 0.25 s with viscosity taking
+// 2 %, and Hysing's bubble rises 2.6x too slowly, tests ProjectionDivergence.* and HysingRisingBubble.*). Each
+// corrected row uses e_kj = (1/n0) w_kj C_k r_kj / |r_kj|^2 with C_k = tr(B_k) B_k^-1, B_k = (1/n0) sum_j
+// w_kj r_kj r_kj^T / |r_kj|^2 (the corrective matrix of Randles & Libersky 1996, Khayyer & Gotoh 2011, J. Comput.
+// Phys. 230:3093, here rescaled by tr B_k): D u = tr(B_k) div u for every linear u, and on a lattice C_k = d I, the
+// MPS row itself. The rescaling keeps the MPS magnitude, which grows with the number density where particles crowd
+// (the full inverse B^-1 divides it out; measured: the same rise, not kept). Rows keep the MPS form where the
+// neighbourhood is truncated (n_k below surface_threshold n0, or a free-surface particle within re: corrected,
+// the water/air bubble's splash after the burst diverged at 0.254 s) or B_k is too one-sided to invert (smallest
+// eigenvalue below a quarter of the mean). The gradient stays -D^T, so the
+// correction is still an M-orthogonal projection: it never adds kinetic energy.
 // Unknowns: the usual PPE particles (fluid and walls near fluid, not Dirichlet); walls have no velocity (M^-1 = 0);
 // dummy walls take no part in either operator, as in the MPS gradient.
+#include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 
 #include "sim/mps/solver.h"
@@ -29,7 +46,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
   for (std::size_t i = 0; i < n; ++i)
     if (is_fluid(i) && need_[i]) vel_index_[i] = nf++;
   const std::size_t m = row_particle_.size();
-  const double re2 = cg_.re * cg_.re, c = double(D) / cg_.n0;
+  const double re2 = cg_.re * cg_.re;
 
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(m * 16 * D);
@@ -42,8 +59,31 @@ void MpsSolver<D>::assemble_projection(double dt) {
         ustar_[Eigen::Index(vel_index_[i]) * D + a] = p_.v[i][a];
         minv_[Eigen::Index(vel_index_[i]) * D + a] = 1.0 / (smooth ? rho_s_[i] : rho(i));
       }
+  using Mat = Eigen::Matrix<double, D, D>;
+  const auto mode = s_.projection_divergence;
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
+    Mat C = Mat::Identity() * double(D);  // the MPS row
+    const bool gas_row = is_fluid(k) && mats_[p_.material[k]].gas;
+    bool full = p_.n[k] >= s_.surface_threshold * cn_.n0;
+    for (auto q = nl_.begin(k); full && q < nl_.end(k); ++q) {
+      const auto j = nl_.index[q];
+      full = !(is_fluid(j) && surface_[j] && (p_.x[j] - p_.x[k]).squaredNorm() < re2);
+    }
+    if (full && (mode == SolverSettings::ProjectionDivergence::Corrected ||
+                 (mode == SolverSettings::ProjectionDivergence::CorrectedLiquid && !gas_row))) {
+      Mat B = Mat::Zero();
+      for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
+        const auto j = nl_.index[q];
+        if (!has_pressure(j)) continue;
+        const Vec d = p_.x[j] - p_.x[k];
+        const double r2 = d.squaredNorm();
+        if (r2 >= re2 || r2 == 0.0) continue;
+        B += (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * d * d.transpose();
+      }
+      const double smallest = Eigen::SelfAdjointEigenSolver<Mat>(B, Eigen::EigenvaluesOnly).eigenvalues()[0];
+      if (double(D) * smallest > 0.25 * B.trace()) C = B.trace() * B.inverse();
+    }
     Vec sum = Vec::Zero();
     for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
       const auto j = nl_.index[q];
@@ -51,7 +91,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
       const Vec d = p_.x[j] - p_.x[k];
       const double r2 = d.squaredNorm();
       if (r2 >= re2 || r2 == 0.0) continue;
-      const Vec e = (c * weight(std::sqrt(r2), cg_.re) / r2) * d;
+      const Vec e = (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);

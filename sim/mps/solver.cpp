@@ -491,9 +491,18 @@ void MpsSolver<D>::check(double dt) const {
 }
 
 template <int D>
+double MpsSolver<D>::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (is_fluid(i)) e += 0.5 * rho(i) * p_.v[i].squaredNorm();
+  return e * std::pow(l0_, D);
+}
+
+template <int D>
 StepStats MpsSolver<D>::step(double dt) {
   StepStats st;
   st.dt = dt;
+  st.ke_begin = kinetic_energy();
   auto t = Clock::now();
   explicit_step(dt);
   st.t_explicit = since(t);
@@ -512,6 +521,7 @@ StepStats MpsSolver<D>::step(double dt) {
 
   if (multi_density_ && s_.ppe_density == SolverSettings::PpeDensity::PairMean)
     smoothed_density<D>(p_, mats_, need_, nl_, cn_.re, rho_s_, s_.density_smoothing_self);
+  st.ke_star = kinetic_energy();
   t = Clock::now();
   assemble_ppe(dt);
   st.t_assembly = since(t);
@@ -529,6 +539,7 @@ StepStats MpsSolver<D>::step(double dt) {
 
   t = Clock::now();
   correct(dt);
+  st.ke_end = kinetic_energy();
   shift_particles();
   st.guarded = apply_wall_guards();
   check(dt);

@@ -62,6 +62,13 @@ struct SolverSettings {
   // eps = density_regularisation, which bounds the part of s that no displacement can reach.
   enum class ProjectionDensity { Velocity, Position };
   ProjectionDensity projection_density = ProjectionDensity::Velocity;
+  // Projection only: the divergence D (and so the gradient -D^T). "mps": the MPS divergence of Koshizuka & Oka
+  // (1996) in every row. "corrected": every row with the shape correction of sim/mps/projection.cpp (exact for
+  // linear fields on any particle arrangement; without it the projection locks: a bubble rises 2.6x too slowly).
+  // "corrected_liquid": the correction in every row but those of gas particles (MaterialProps::gas), which keep the
+  // MPS form: the correction alone lets water flood a bubble of air (docs/bubble.md).
+  enum class ProjectionDivergence { Mps, Corrected, CorrectedLiquid };
+  ProjectionDivergence projection_divergence = ProjectionDivergence::Mps;
   double density_regularisation = 0.1;
   double shifting = 0.0;  // C of the Fickian particle shift (solver.cpp shift_particles); 0 = off  // eps: projection matrix + eps x the Laplacian PPE matrix
   // Interface density smoothing (two_phase.h, pair_mean only): a particle's own density weighs like this many
@@ -96,6 +103,9 @@ struct StepStats {
   double vmax = 0.0;
   std::size_t fluid = 0, active_walls = 0, surface = 0, unknowns = 0, nonzeros = 0, removed = 0, guarded = 0;
   SolveStats solve;
+  // Kinetic energy (per unit depth in 2D, material densities, J) at the step's start, after the explicit step and
+  // collisions (u*), and after the pressure correction: the pressure's share of the energy budget.
+  double ke_begin = 0, ke_star = 0, ke_end = 0;
   // Wall-clock seconds of each phase.
   double t_explicit = 0, t_neighbors = 0, t_density = 0, t_assembly = 0, t_solve = 0, t_correct = 0;
   double total() const { return t_explicit + t_neighbors + t_density + t_assembly + t_solve + t_correct; }
@@ -197,6 +207,7 @@ private:
   bool projection() const { return s_.ppe_operator == SolverSettings::PpeOperator::Projection; }
   void pin_isolated_clusters();
   void check(double dt) const;
+  double kinetic_energy() const;
   std::size_t apply_wall_guards();
 
   Particles<D> p_;

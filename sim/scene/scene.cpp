@@ -52,6 +52,12 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
                        ? S::PpeOperator::Projection : S::PpeOperator::Laplacian;
   s.projection_density = p.choice("projection_density", "velocity", {"velocity", "position"}) == "position"
                              ? S::ProjectionDensity::Position : S::ProjectionDensity::Velocity;
+  {
+    const auto pd = p.choice("projection_divergence", "mps", {"mps", "corrected", "corrected_liquid"});
+    s.projection_divergence = pd == "corrected" ? S::ProjectionDivergence::Corrected
+                              : pd == "corrected_liquid" ? S::ProjectionDivergence::CorrectedLiquid
+                                                         : S::ProjectionDivergence::Mps;
+  }
   s.density_regularisation = p.number("density_regularisation", 0.1, Range::closed(0, 100));
   s.shifting = p.number("shifting", 0.0, Range::closed(0, 1));
   s.density_smoothing_self = p.number("density_smoothing_self", 1.0, Range{0.0, 1e6, false, true});

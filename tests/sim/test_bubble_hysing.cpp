@@ -36,3 +36,33 @@ TEST(HysingRisingBubble, ApproachesTheBenchmarkUnderRefinement) {
   EXPECT_LT(ev[1], 0.12);  // measured 7.6%
   EXPECT_LT(ey[1], 0.06);  // measured 3.8%
 }
+
+// The exact projection (the water/air scenes' operator) on the same benchmark, R = 5 l0: with the MPS divergence it
+// locks (sim/mps/projection.cpp) and the bubble rises far too slowly; with the shape-corrected divergence in the
+// liquid's rows ("corrected_liquid") it is within 10 % of the reference.
+// Measured (2026-12-17, l0 = 0.05, 600 steps each, ~22 s of stepping): MPS divergence largest rise velocity 0.0879
+// (-63.7 %), height at t = 3 0.6729 (-37.8 %); corrected_liquid 0.2493 (+3.1 %), 1.0812 (-0.0 %). At l0 = 0.0354
+// (not run here, 77 s): corrected_liquid 0.2239 (-7.4 %), 1.0206 (-5.6 %).
+TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
+  const double v_ref = 0.2417, y_ref = 1.0813;
+  auto j = test::load_repo_scene("scenes/rising_bubble_hysing.json").json;
+  j["solver"]["ppe_operator"] = "projection";
+  j["solver"]["projection_density"] = "position";
+  double v[2], y[2];
+  int k = 0;
+  for (const char* divergence : {"mps", "corrected_liquid"}) {
+    j["solver"]["projection_divergence"] = divergence;
+    const auto r = validation::run_bubble_rise(test::scene_from(j), 3.0, 0.05, 0.5, 3.0);
+    ASSERT_FALSE(r.diverged) << divergence << ": " << r.diagnosis;
+    std::printf("Hysing test case 1, projection, divergence %s: largest rise velocity %.4f (%+.1f%%), height at t = 3 "
+                "%.4f (%+.1f%%), %ld steps\n", divergence, r.max_rise_velocity,
+                100 * (r.max_rise_velocity - v_ref) / v_ref, r.final_gas_height,
+                100 * (r.final_gas_height - y_ref) / y_ref, r.steps);
+    EXPECT_EQ(r.frames.back().gas_particles, r.frames.front().gas_particles);
+    v[k] = r.max_rise_velocity;
+    y[k++] = r.final_gas_height;
+  }
+  EXPECT_LT(v[0], 0.5 * v_ref);                      // the locking
+  EXPECT_LT(std::abs(v[1] - v_ref) / v_ref, 0.10);
+  EXPECT_LT(std::abs(y[1] - y_ref) / y_ref, 0.06);
+}

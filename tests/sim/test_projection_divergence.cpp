@@ -1,0 +1,72 @@
+// The exact projection's divergence (solver.projection_divergence, sim/mps/projection.cpp): the MPS divergence
+// locks once the particles have been strained, the shape-corrected one does not.
+//
+// Taylor-Green cell: u = U (sin(pi x) cos(pi y), -cos(pi x) sin(pi y)) in the unit square with free-slip walls
+// (its normal velocity vanishes on all four), one fluid, no gravity. Viscosity alone takes the kinetic energy down
+// by exp(-4 pi^2 nu t) = 0.999 in 0.25 s at nu = 1e-3 m^2/s (the discrete viscosity of the slip box takes 2 %).
+// Measured (2026-12-17, l0 = 0.05, U = 1, 0.25 s, 27-30 steps): MPS divergence 0.214 of the initial energy left
+// (the pressure correction removed 76 %, viscosity 2 %); corrected 0.91 (pressure 7 %, viscosity 2 %).
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "scene_fixtures.h"
+#include "sim/simulation.h"
+
+using namespace mpsfx;
+
+namespace {
+nlohmann::json taylor_green_json(const std::string& divergence) {
+  auto j = nlohmann::json::parse(R"({
+    "name": "taylor_green", "dimension": 2, "l0": 0.05, "gravity": [0, 0],
+    "domain": {"min": [-0.3, -0.3], "max": [1.3, 1.3]},
+    "time": {"end": 0.25, "fps": 20},
+    "materials": {"liquid": {"density": 1000, "viscosity": 1}},
+    "fluid": [{"material": "liquid", "box": {"min": [0, 0], "max": [1, 1]}}],
+    "walls": [
+      {"name": "bottom", "shape": "box", "min": [-0.2, -0.2], "max": [1.2, 0], "layers": 4, "slip": true},
+      {"name": "top", "shape": "box", "min": [-0.2, 1], "max": [1.2, 1.2], "layers": 4, "slip": true},
+      {"name": "left", "shape": "box", "min": [-0.2, 0], "max": [0, 1], "layers": 4, "slip": true},
+      {"name": "right", "shape": "box", "min": [1, 0], "max": [1.2, 1], "layers": 4, "slip": true}],
+    "solver": {"pressure_source": "mixed", "ppe_operator": "projection", "projection_density": "position",
+               "re_laplacian": 3.1, "shifting": 0.1, "linear_solver": "cholmod", "velocity_scale": 1.0,
+               "max_velocity": 10}
+  })");
+  j["solver"]["projection_divergence"] = divergence;
+  return j;
+}
+
+double kinetic_energy(const mps::Particles<2>& p, double rho, double l0) {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid) e += 0.5 * rho * l0 * l0 * p.v[i].squaredNorm();
+  return e;
+}
+
+// Kinetic energy left after 0.25 s, as a fraction of the initial one.
+double taylor_green_energy_left(const std::string& divergence) {
+  Simulation<2> sim(test::scene_from(taylor_green_json(divergence)));
+  auto& p = sim.solver().particles();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid) {
+      const double x = p.x[i][0], y = p.x[i][1];
+      p.v[i] = Eigen::Vector2d(std::sin(M_PI * x) * std::cos(M_PI * y), -std::cos(M_PI * x) * std::sin(M_PI * y));
+    }
+  const double e0 = kinetic_energy(p, 1000.0, 0.05);
+  sim.advance_to(0.25);
+  return kinetic_energy(sim.solver().particles(), 1000.0, 0.05) / e0;
+}
+}  // namespace
+
+TEST(ProjectionDivergence, CorrectedKeepsATaylorGreenCellsEnergyTheMpsFormLocks) {
+  const double mps = taylor_green_energy_left("mps"), corrected = taylor_green_energy_left("corrected");
+  std::printf("Taylor-Green cell, energy left after 0.25 s: MPS divergence %.3f, corrected %.3f\n", mps, corrected);
+  EXPECT_LT(mps, 0.35);        // measured 0.214: the locking
+  EXPECT_GT(corrected, 0.85);  // measured 0.91
+}
+
+// One fluid and no gas: "corrected_liquid" corrects every row, so it is "corrected" bit for bit.
+TEST(ProjectionDivergence, CorrectedLiquidWithoutGasIsCorrected) {
+  EXPECT_EQ(taylor_green_energy_left("corrected_liquid"), taylor_green_energy_left("corrected"));
+}
