@@ -46,7 +46,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
   for (std::size_t i = 0; i < n; ++i)
     if (is_fluid(i) && need_[i]) vel_index_[i] = nf++;
   const std::size_t m = row_particle_.size();
-  const double re2 = cg_.re * cg_.re;
+  const double re2 = cg_.re * cg_.re, c = double(D) / cg_.n0;
 
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(m * 16 * D);
@@ -63,7 +63,8 @@ void MpsSolver<D>::assemble_projection(double dt) {
   const auto mode = s_.projection_divergence;
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
-    Mat C = Mat::Identity() * double(D);  // the MPS row
+    Mat C = Mat::Identity() * double(D);
+    bool shaped = false;  // false: the MPS row, computed exactly as before the correction existed (bit for bit)
     const bool gas_row = is_fluid(k) && mats_[p_.material[k]].gas;
     bool full = p_.n[k] >= s_.surface_threshold * cn_.n0;
     for (auto q = nl_.begin(k); full && q < nl_.end(k); ++q) {
@@ -82,7 +83,10 @@ void MpsSolver<D>::assemble_projection(double dt) {
         B += (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * d * d.transpose();
       }
       const double smallest = Eigen::SelfAdjointEigenSolver<Mat>(B, Eigen::EigenvaluesOnly).eigenvalues()[0];
-      if (double(D) * smallest > 0.25 * B.trace()) C = B.trace() * B.inverse();
+      if (double(D) * smallest > 0.25 * B.trace()) {
+        C = B.trace() * B.inverse();
+        shaped = true;
+      }
     }
     Vec sum = Vec::Zero();
     for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
@@ -91,7 +95,8 @@ void MpsSolver<D>::assemble_projection(double dt) {
       const Vec d = p_.x[j] - p_.x[k];
       const double r2 = d.squaredNorm();
       if (r2 >= re2 || r2 == 0.0) continue;
-      const Vec e = (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d);
+      const Vec e = shaped ? Vec((weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d))
+                           : Vec((c * weight(std::sqrt(r2), cg_.re) / r2) * d);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);

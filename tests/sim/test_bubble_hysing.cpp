@@ -41,8 +41,10 @@ TEST(HysingRisingBubble, ApproachesTheBenchmarkUnderRefinement) {
 // locks (sim/mps/projection.cpp) and the bubble rises far too slowly; with the shape-corrected divergence in the
 // liquid's rows ("corrected_liquid") it is within 10 % of the reference.
 // Measured (2026-12-17, l0 = 0.05, 600 steps each, ~22 s of stepping): MPS divergence largest rise velocity 0.0879
-// (-63.7 %), height at t = 3 0.6729 (-37.8 %); corrected_liquid 0.2493 (+3.1 %), 1.0812 (-0.0 %). At l0 = 0.0354
-// (not run here, 77 s): corrected_liquid 0.2239 (-7.4 %), 1.0206 (-5.6 %).
+// (-63.7 %), height at t = 3 0.6657 (-38.4 %); corrected_liquid 0.2352 (-2.7 %), 1.0344 (-4.3 %). The run is
+// chaotic at the level of rounding: the same formulas with the gas rows' products in another order gave 0.2493
+// (+3.1 %), 1.0812 (-0.0 %), hence tolerances of 10 % and 8 %. At l0 = 0.0354 (not run here, 77 s; that other
+// rounding): 0.2239 (-7.4 %), 1.0206 (-5.6 %).
 TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   const double v_ref = 0.2417, y_ref = 1.0813;
   auto j = test::load_repo_scene("scenes/rising_bubble_hysing.json").json;
@@ -64,5 +66,5 @@ TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   }
   EXPECT_LT(v[0], 0.5 * v_ref);                      // the locking
   EXPECT_LT(std::abs(v[1] - v_ref) / v_ref, 0.10);
-  EXPECT_LT(std::abs(y[1] - y_ref) / y_ref, 0.06);
+  EXPECT_LT(std::abs(y[1] - y_ref) / y_ref, 0.08);
 }

@@ -5,7 +5,7 @@
 // (its normal velocity vanishes on all four), one fluid, no gravity. Viscosity alone takes the kinetic energy down
 // by exp(-4 pi^2 nu t) = 0.999 in 0.25 s at nu = 1e-3 m^2/s (the discrete viscosity of the slip box takes 2 %).
 // Measured (2026-12-17, l0 = 0.05, U = 1, 0.25 s, 27-30 steps): MPS divergence 0.214 of the initial energy left
-// (the pressure correction removed 76 %, viscosity 2 %); corrected 0.91 (pressure 7 %, viscosity 2 %).
+// (the pressure correction removed 76 %, viscosity 2 %); corrected 0.90 (pressure 8 %, viscosity 2 %).
 #include <cmath>
 #include <cstdio>
 
@@ -63,7 +63,7 @@ TEST(ProjectionDivergence, CorrectedKeepsATaylorGreenCellsEnergyTheMpsFormLocks)
   const double mps = taylor_green_energy_left("mps"), corrected = taylor_green_energy_left("corrected");
   std::printf("Taylor-Green cell, energy left after 0.25 s: MPS divergence %.3f, corrected %.3f\n", mps, corrected);
   EXPECT_LT(mps, 0.35);        // measured 0.214: the locking
-  EXPECT_GT(corrected, 0.85);  // measured 0.91
+  EXPECT_GT(corrected, 0.85);  // measured 0.898
 }
 
 // One fluid and no gas: "corrected_liquid" corrects every row, so it is "corrected" bit for bit.
