@@ -61,6 +61,17 @@ void MpsSolver<D>::assemble_projection(double dt) {
       }
   using Mat = Eigen::Matrix<double, D, D>;
   const auto mode = s_.projection_divergence;
+  // f(j, x_j - x_k, |x_j - x_k|^2) for every pressure neighbour j of k within re_gradient (both passes of a row).
+  auto for_pairs = [&](std::size_t k, auto&& f) {
+    for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
+      const auto j = nl_.index[q];
+      if (!has_pressure(j)) continue;
+      const Vec d = p_.x[j] - p_.x[k];
+      const double r2 = d.squaredNorm();
+      if (r2 >= re2 || r2 == 0.0) continue;
+      f(j, d, r2);
+    }
+  };
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
     Mat C = Mat::Identity() * double(D);
@@ -74,14 +85,9 @@ void MpsSolver<D>::assemble_projection(double dt) {
     if (full && (mode == SolverSettings::ProjectionDivergence::Corrected ||
                  (mode == SolverSettings::ProjectionDivergence::CorrectedLiquid && !gas_row))) {
       Mat B = Mat::Zero();
-      for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
-        const auto j = nl_.index[q];
-        if (!has_pressure(j)) continue;
-        const Vec d = p_.x[j] - p_.x[k];
-        const double r2 = d.squaredNorm();
-        if (r2 >= re2 || r2 == 0.0) continue;
+      for_pairs(k, [&](auto, const Vec& d, double r2) {
         B += (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * d * d.transpose();
-      }
+      });
       const double smallest = Eigen::SelfAdjointEigenSolver<Mat>(B, Eigen::EigenvaluesOnly).eigenvalues()[0];
       if (double(D) * smallest > 0.25 * B.trace()) {
         C = B.trace() * B.inverse();
@@ -89,18 +95,13 @@ void MpsSolver<D>::assemble_projection(double dt) {
       }
     }
     Vec sum = Vec::Zero();
-    for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
-      const auto j = nl_.index[q];
-      if (!has_pressure(j)) continue;
-      const Vec d = p_.x[j] - p_.x[k];
-      const double r2 = d.squaredNorm();
-      if (r2 >= re2 || r2 == 0.0) continue;
+    for_pairs(k, [&](auto j, const Vec& d, double r2) {
       const Vec e = shaped ? Vec((weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d))
                            : Vec((c * weight(std::sqrt(r2), cg_.re) / r2) * d);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);
-    }
+    });
     if (vel_index_[k] >= 0)
       for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[k] * D + a, -sum[a]);
   }
