@@ -31,6 +31,7 @@ public:
   std::vector<std::uint32_t> cell_order() const { return sorted_; }
 
   // Neighbours within `radius` (<= cell size) of every particle with need[i] != 0 (empty rows elsewhere).
+  // x must be the positions the grid was built from: candidates are read from the grid's cell-ordered copy.
   void find_neighbors(const std::vector<Vec>& x, const std::vector<char>& need, double radius,
                       NeighborList& out) const;
 
