@@ -83,7 +83,9 @@ struct generic_product_impl<mpsfx::mps::ParallelSpmv, Rhs, SparseShape, DenseSha
 namespace mpsfx::mps {
 namespace {
 
-// Eigen's preconditioners read the matrix itself; these take it out of the product wrapper.
+// Eigen's preconditioners read the matrix itself; these take it out of the product wrapper. Jacobi has its own
+// class: Eigen's DiagonalPreconditioner behind MatrixPreconditioner gives the same iterates but made the 8k solve
+// 5.3 ms instead of 4.1 ms (BM_PpeSolve/cg_jacobi_8k, 23 iterations, 2026-12-17).
 class JacobiPreconditioner {
 public:
   using StorageIndex = int;
