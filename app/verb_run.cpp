@@ -9,7 +9,8 @@
 //             (each file present) and simulated this scene: the same JSON apart from the "surface" and "render"
 //             blocks, which do not change the simulation. Judged by content, not by the scene file's mtime: a
 //             scene file is often edited only in its render block, or touched without a change.
-//   surface   DIR/mesh, per frame: every material and solid mesh newer than that frame's cache file.
+//   surface   DIR/mesh and DIR/levelset, per frame: every material's mesh and level set and every solid mesh newer
+//             than that frame's cache file.
 //   render    DIR/frames, per frame: the PNG newer than every mesh the frame shows.
 //   movie     DIR/movie.mp4 newer than every frame.
 // For the last three, a stamp (DIR/mesh/.run_surface.json, DIR/frames/.run_render.json, DIR/.run_movie.json)
@@ -250,7 +251,10 @@ void stage_surface(const RunOpts& o, const Plan& plan, const Manifest& m) {
   const bool same = !o.force && stamp.same_settings(settings);
   auto outputs = [&](int frame) {
     std::vector<fs::path> files;
-    for (const auto& name : plan.surfaced) files.push_back(surface::mesh_path(dir, name, frame));
+    for (const auto& name : plan.surfaced) {
+      files.push_back(surface::mesh_path(dir, name, frame));
+      files.push_back(surface::level_set_path(dir, name, frame));
+    }
     for (const auto& name : plan.solids) files.push_back(surface::solid_path(dir, name, frame));
     return files;
   };

@@ -138,6 +138,17 @@ TEST(CliRun, RunsEveryStageThenOnlyWhatIsStale) {
             (std::vector<std::string>{"frames/frame_0001.png", "mesh/solid_tank_0001.ply", "mesh/water_0001.ply",
                                       "movie.mp4"}));
 
+  // The level sets are outputs of the surface stage too: one deleted, and its frame is surfaced again.
+  ASSERT_TRUE(fs::remove(out / "levelset" / "water_0000.vdb"));
+  before = times(out);
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  1 frame(s)")) << r.err;
+  EXPECT_TRUE(fs::exists(out / "levelset" / "water_0000.vdb"));
+  EXPECT_EQ(changed(before, times(out)),
+            (std::vector<std::string>{"frames/frame_0000.png", "mesh/solid_tank_0000.ply", "mesh/water_0000.ply",
+                                      "movie.mp4"}));
+
   // A PNG rewritten by someone else (here with the same bytes) is not run's own any more, even though it is
   // newer than its meshes: it is rendered again.
   rewrite(out / "frames" / "frame_0002.png");
