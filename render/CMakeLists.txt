@@ -23,7 +23,8 @@ endforeach()
 
 file(GLOB_RECURSE RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(mpsfx_render STATIC ${RENDER_SOURCES})
-mpsfx_code_identity(mpsfx_render render)
+mpsfx_code_identity(mpsfx_render render LIBRARY_HEADERS embree3/rtcore_config.h OpenImageIO/oiioversion.h
+                    GL/osmesa.h)
 target_include_directories(mpsfx_render PUBLIC ${PROJECT_SOURCE_DIR})
 # Trap 5: OSMesa carries its own GL entry points; nothing may link libGL before it.
 # OSMesa is public so that bench_render can time a plain OpenGL draw beside the preview in one process.
