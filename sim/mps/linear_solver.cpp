@@ -1,6 +1,9 @@
 #include "sim/mps/linear_solver.h"
 
+#include <algorithm>
+#include <dlfcn.h>
 #include <chrono>
+#include <vector>
 #include <stdexcept>
 
 #include <Eigen/CholmodSupport>
@@ -169,14 +172,39 @@ private:
 using IcPreconditioner =
     MatrixPreconditioner<Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>;
 
+// CHOLMOD 3.0 (SuiteSparse 5.12, Debian 12) opens OpenMP teams with a fixed num_threads clause inside its
+// supernodal numeric factorisation, even for supernodes of a few columns. On the bubble's systems (~900
+// unknowns, two factorisations a step) starting those teams and waking their threads through futexes took a third
+// of the stepping time (0.05 s of scenes/bubble.json: 9.6 s stepping, 1.8 s of it system time; with OpenMP teams
+// of one 6.4 s, results identical). Our threading is TBB, so OpenMP parallel regions are made inactive for the
+// process: omp_set_max_active_levels(0), looked up at run time (libgomp comes with CHOLMOD; where it does not,
+// nothing is called).
+void serialise_openmp() {
+  static const bool done = [] {
+    using SetInt = void (*)(int);
+    if (auto f = reinterpret_cast<SetInt>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"))) f(1);
+    if (auto f = reinterpret_cast<SetInt>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"))) f(0);
+    return true;
+  }();
+  (void)done;
+}
+
 class Cholmod final : public LinearSolver {
 public:
+  Cholmod() { serialise_openmp(); }
   SolveStats solve(const SparseMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) override {
     SolveStats s;
     if (A.rows() == 0) return s;
     auto t0 = Clock::now();
-    // The sparsity pattern changes every step (particles move), so analysis and factorisation are redone.
-    llt_.compute(A);
+    // The sparsity pattern changes every step (particles move), so the analysis (fill-reducing ordering and
+    // symbolic factorisation) is redone when it differs from the last one analysed; a second matrix of the same
+    // pattern in one step (the projection's density correction) is only factorised.
+    if (!same_pattern(A)) {
+      llt_.analyzePattern(A);
+      outer_.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
+      inner_.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+    }
+    llt_.factorize(A);
     s.factor_seconds = seconds_since(t0);
     if (llt_.info() != Eigen::Success) {
       s.converged = false;
@@ -190,9 +218,17 @@ public:
     return s;
   }
   std::string name() const override { return "cholmod"; }
+  bool direct() const override { return true; }
 
 private:
+  bool same_pattern(const SparseMatrix& A) const {
+    return A.isCompressed() && outer_.size() == std::size_t(A.outerSize() + 1) &&
+           inner_.size() == std::size_t(A.nonZeros()) &&
+           std::equal(outer_.begin(), outer_.end(), A.outerIndexPtr()) &&
+           std::equal(inner_.begin(), inner_.end(), A.innerIndexPtr());
+  }
   Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt_;
+  std::vector<int> outer_, inner_;  // the pattern llt_ was analysed for
 };
 
 }  // namespace

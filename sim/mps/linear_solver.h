@@ -23,6 +23,9 @@ public:
   // x holds the initial guess on entry (iterative solvers are warm-started) and the solution on exit.
   virtual SolveStats solve(const SparseMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) = 0;
   virtual std::string name() const = 0;
+  // A direct solver keeps no state between solves that another right-hand side or matrix could spoil (iterative
+  // ones keep their warm start in x, which the caller owns), so one instance may serve several systems.
+  virtual bool direct() const { return false; }
 };
 
 // "iccg": Eigen CG + IncompleteCholesky; "cg_jacobi": Eigen CG + diagonal; "cholmod": CHOLMOD supernodal LLT.

@@ -154,9 +154,12 @@ void MpsSolver<D>::correct_projection(double dt) {
   // The density correction as a displacement only (no velocity): (A + eps diag A) q = s dt, dx = M^-1 D^T q.
   SparseMatrix Ae = A_;
   for (Eigen::Index r = 0; r < Ae.outerSize(); ++r) Ae.coeffRef(r, r) *= 1.0 + s_.density_regularisation;
-  if (!density_solver_) density_solver_ = make_linear_solver(s_.linear_solver, s_.tolerance, s_.max_iterations);
+  // A direct solver is shared with the pressure solve: Ae has A's pattern, so its analysis is reused.
+  if (!density_solver_ && !solver_->direct())
+    density_solver_ = make_linear_solver(s_.linear_solver, s_.tolerance, s_.max_iterations);
+  LinearSolver& density_solver = density_solver_ ? *density_solver_ : *solver_;
   Eigen::VectorXd q = Eigen::VectorXd::Zero(density_rhs_.size());
-  const SolveStats st = density_solver_->solve(Ae, density_rhs_, q);
+  const SolveStats st = density_solver.solve(Ae, density_rhs_, q);
   if (!st.converged) throw DivergenceError("the projection's density correction did not converge");
   const Eigen::VectorXd dx = minv_.cwiseProduct(div_.transpose() * q);
   for (std::size_t i = 0; i < p_.size(); ++i)
