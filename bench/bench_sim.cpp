@@ -5,6 +5,7 @@
 //   bytes/particle    particle storage + solver scratch (grid, neighbour lists, PPE) per particle
 //   ppe_share         (assembly + solve) / whole step, measured over the BM_Step iterations
 // Full runs (1 s of simulated time): BM_OneSecond, and `mpsfx simulate scenes/dambreak_3d_fine.json`.
+// BM_BubbleStep: one step of the main job's 2D bubble (scenes/bubble.json).
 #include <map>
 #include <memory>
 
@@ -121,6 +122,28 @@ void BM_OneSecond(benchmark::State& st) {
   }
 }
 
+// One step of the README's main job (scenes/bubble.json: 2D water and air, the exact projection with CHOLMOD and
+// the position correction, CSF tension), on the state after 0.05 s: two CHOLMOD factorisations a step.
+void BM_BubbleStep(benchmark::State& st) {
+  static std::unique_ptr<Simulation<2>> sim;
+  if (!sim) {
+    sim = std::make_unique<Simulation<2>>(load_scene(MPSFX_SOURCE_DIR "/scenes/bubble.json"));
+    sim->advance_to(0.05);
+  }
+  auto& s = sim->solver();
+  double ppe = 0, total = 0;
+  for (auto _ : st) {
+    const auto r = s.step(s.stable_dt());
+    ppe += r.t_assembly + r.t_solve;
+    total += r.total();
+  }
+  std::size_t fluid = 0;
+  for (auto t : s.particles().type) fluid += t == ParticleType::Fluid;
+  st.counters["particle_steps/s"] =
+      benchmark::Counter(static_cast<double>(fluid) * st.iterations(), benchmark::Counter::kIsRate);
+  st.counters["ppe_share"] = total > 0 ? ppe / total : 0.0;
+}
+
 }  // namespace
 
 BENCHMARK(BM_NeighborSearch)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
@@ -132,6 +155,7 @@ BENCHMARK_CAPTURE(BM_PpeSolve, iccg_60k, 1, std::string("iccg"))->Unit(benchmark
 BENCHMARK_CAPTURE(BM_PpeSolve, cg_jacobi_60k, 1, std::string("cg_jacobi"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PpeSolve, cholmod_60k, 1, std::string("cholmod"))->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_Step)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BubbleStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OneSecond)->Arg(0)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
 
 BENCHMARK_MAIN();
