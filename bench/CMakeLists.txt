@@ -11,3 +11,6 @@ foreach(src ${BENCH_SOURCES})
   endforeach()
   target_compile_definitions(${name} PRIVATE MPSFX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# Measurement tools that are not Google Benchmarks (a per-step trace printed as a table).
+add_executable(trace_fastest ${CMAKE_CURRENT_SOURCE_DIR}/trace_fastest.cpp)
+target_link_libraries(trace_fastest PRIVATE mpsfx_sim)
