@@ -1,10 +1,11 @@
 #include "sim/mps/linear_solver.h"
 
-#include <algorithm>
 #include <dlfcn.h>
+
+#include <algorithm>
 #include <chrono>
-#include <vector>
 #include <stdexcept>
+#include <vector>
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
@@ -176,9 +177,9 @@ using IcPreconditioner =
 // supernodal numeric factorisation, even for supernodes of a few columns. On the bubble's systems (~900
 // unknowns, two factorisations a step) starting those teams and waking their threads through futexes took a third
 // of the stepping time (0.05 s of scenes/bubble.json: 9.6 s stepping, 1.8 s of it system time; with OpenMP teams
-// of one 6.4 s, results identical). Our threading is TBB, so OpenMP parallel regions are made inactive for the
-// process: omp_set_max_active_levels(0), looked up at run time (libgomp comes with CHOLMOD; where it does not,
-// nothing is called).
+// of one 6.4 s, results identical; bench_sim BM_BubbleStep). Our threading is TBB, so OpenMP runs one thread for
+// the whole process: omp_set_num_threads(1) and omp_set_max_active_levels(0), looked up at run time (libgomp
+// comes with CHOLMOD; where it does not, nothing is called).
 void serialise_openmp() {
   static const bool done = [] {
     using SetInt = void (*)(int);
