@@ -90,8 +90,10 @@ void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
   for (std::size_t i = 0; i < n; ++i) {
     if (label[i] < 0) continue;
     // Exposed gas leaves when the atmosphere is really next to it: a free-surface liquid neighbour (the edge of a
-    // hole in the screen, or the open surface), or no liquid around it at all. A gas particle that fails the
-    // free-surface test deep in the liquid (a spread-out interface) has neither and stays.
+    // hole in the screen, or the open surface), or no liquid around it and nothing above it (open sky). A gas
+    // particle that fails the free-surface test deep in the liquid (a spread-out interface) has neither and stays;
+    // so does one in the middle of a bubble wider than 2 r_e (no liquid within r_e, but gas and water above it:
+    // at l0/4 such particles were counted as escaped with the bubble 28 mm under the surface).
     bool open_air = i < exposed.size() && exposed[i];
     if (open_air) {
       bool liquid_near = false, atmosphere = false;
@@ -101,7 +103,7 @@ void WaterScreen<D>::after_step(MpsSolver<D>& solver) {
         liquid_near = true;
         atmosphere = atmosphere || (surface[j] && open_sky(j));
       }
-      open_air = atmosphere || !liquid_near;
+      open_air = atmosphere || (!liquid_near && open_sky(i));
     }
     const bool through_film =
         next_to_screen[i] && (burst_now[label[i]] || std::binary_search(burst_ids_.begin(), burst_ids_.end(), p.id[i]));
