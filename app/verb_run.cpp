@@ -20,8 +20,8 @@
 // failing no longer matches and is redone next time.
 // When only the surface or render block changed, the manifest's copy of the scene is refreshed, so the later
 // stages (and a later `mpsfx render DIR`) read the current blocks.
-// Code: a stage's outputs also belong to the code that made them. Each layer's sources are hashed at build time
-// (cmake/CodeIdentity.cmake); the cache records the simulator's (manifest "code_sim"), the surface and render stamps
+// Code: a stage's outputs also belong to the code that made them. Each layer's sources, build files and the version
+// headers of the libraries it uses are hashed at build time (cmake/CodeIdentity.cmake); the cache records the simulator's (manifest "code_sim"), the surface and render stamps
 // their layer's, so a rebuilt mpsfx whose sim/ changed simulates again, and one whose surface/ or render/ changed
 // redoes only those stages.
 #include <chrono>
