@@ -24,7 +24,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version arrive here too (CLI11 gives them status 0). Every other parse error is a usage error
+    // (unknown flag, missing argument, value out of range): CLI11 prints the one-line reason; the status is 64
+    // (EX_USAGE) for every verb, apart from imgdiff's 1 (images differ) and 2 (unreadable images).
+    return app.exit(e) == 0 ? 0 : 64;
   } catch (const mpsfx::DivergenceError& e) {
     std::fprintf(stderr, "mpsfx: simulation diverged: %s\n", e.what());
     return 3;

@@ -22,7 +22,8 @@ void add_imgdiff(CLI::App& app, int& exit_code) {
   cmd->add_option("--metric", opt->metric, "flip (mean LDR-FLIP), psnr (dB) or rmse; default flip")
       ->check(CLI::IsMember({"flip", "psnr", "rmse"}));
   cmd->add_option("--threshold", opt->threshold,
-                  "pass limit: flip and rmse at most this (defaults 0.05, 0.01), psnr at least this (default 40)");
+                  "pass limit: flip and rmse at most this (defaults 0.05, 0.01), psnr at least this (default 40)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--heatmap", opt->heatmap, "write the per-pixel error as a colour PNG");
   cmd->callback([opt, &exit_code] {
     const render::Metric metric = render::parse_metric(opt->metric);

@@ -32,7 +32,8 @@ void add_render(CLI::App& app, int& exit_code) {
   cmd->add_option("DIR", opt->dir, "output directory of a simulation (holds cache/ and mesh/)")->required();
   cmd->add_option("--renderer", opt->renderer, "embree (path tracer) or gl (OpenGL preview); default: the scene's")
       ->check(CLI::IsMember({"embree", "gl"}));
-  cmd->add_option("--spp", opt->spp, "samples per pixel of the path tracer; default: the scene's");
+  cmd->add_option("--spp", opt->spp, "samples per pixel of the path tracer; default: the scene's")
+      ->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--frames", opt->frames, "frames A:B inclusive (A:, :B, A also work); default all");
   cmd->add_option("--size", opt->size, "image size WIDTHxHEIGHT; default: the scene's camera size");
   cmd->add_flag("--exr", opt->exr, "also write linear half-float EXR frames");

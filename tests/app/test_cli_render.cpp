@@ -93,6 +93,9 @@ TEST(CliImgdiff, ExitCodesFollowTheThreshold) {
                 s.path());
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::exists(s.path() / "h.png"));
+  r = run_mpsfx("imgdiff " + ab + " --threshold -1", s.path());  // a usage error, not the default threshold
+  EXPECT_EQ(r.status, 64);
+  EXPECT_NE(r.err.find("--threshold"), std::string::npos) << r.err;
   r = run_mpsfx("imgdiff " + (s.path() / "a.ppm").string() + " " + (s.path() / "c.ppm").string(), s.path());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("9x8"), std::string::npos) << r.err;
@@ -132,6 +135,10 @@ TEST(CliRender, BadInputExitsOneWithTheReason) {
   r = run_mpsfx("render " + s.path().string() + " --size big", s.path());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("WIDTHxHEIGHT"), std::string::npos) << r.err;
+  // An option's value out of range is a usage error (exit 64), not silently the scene's value.
+  r = run_mpsfx("render " + s.path().string() + " --spp 0", s.path());
+  EXPECT_EQ(r.status, 64);
+  EXPECT_NE(r.err.find("--spp"), std::string::npos) << r.err;
   r = run_mpsfx("render " + s.path().string() + " --frames 5:9", s.path());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("0..1"), std::string::npos) << r.err;

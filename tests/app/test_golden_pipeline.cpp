@@ -43,8 +43,8 @@ struct Scratch : mpsfx::test::ScratchDir {
   Scratch() : ScratchDir("mpsfx_golden_pipeline_") {}
 };
 
-// A copy of the stored cache in dir/cache, surfaced into dir/mesh by `mpsfx surface` (the scene's defaults:
-// level set, voxel 0.5 l0, a 20 l0 slab).
+// A copy of the stored cache in dir/cache, surfaced into dir/mesh by `mpsfx surface` (the defaults: level set,
+// voxel 0.6 l0, a 20 l0 slab; the stored scene has no "surface" block).
 void surface_stored_cache(const fs::path& dir, const std::string& extra = "") {
   fs::copy(kCache, dir / "cache", fs::copy_options::recursive);
   const auto r = run_mpsfx("surface " + dir.string() + " --frames 1 --threads 2 " + extra, dir);
@@ -93,7 +93,7 @@ void yaw_camera(const fs::path& dir, double deg) {
 // Thresholds against values measured when the goldens were made (docs/render.md): a second run gives 0 (the
 // surface at 1 or 2 threads writes the same bytes, both renderers are deterministic); Embree's SSE4.2 kernels move
 // the path-traced image by 1.8e-4. Deliberate changes: the 1 degree turn moves the images by 0.13 (embree) and
-// 0.092 (gl), a voxel 10% coarser by 0.037 and 0.0078. The preview sees a surface change far less than the path
+// 0.092 (gl), a voxel 10% coarser (0.66 l0) by 0.040 and 0.010. The preview sees a surface change far less than the path
 // tracer (no refraction of the floor through the water), hence its tighter threshold; llvmpipe is exact from run
 // to run, at any thread count and vector width.
 const std::vector<Case>& cases() {
@@ -130,11 +130,11 @@ TEST_P(PipelineGolden, CameraTurnedByOneDegreeFails) {
 }
 
 TEST_P(PipelineGolden, SurfaceTenPercentCoarserFails) {
-  // The golden guards the surface stage too: a level set at 0.55 instead of 0.5 l0 must not pass.
+  // The golden guards the surface stage too: a level set at 0.66 instead of the default 0.6 l0 must not pass.
   if (updating()) GTEST_SKIP();
   const Case& c = GetParam();
   Scratch s;
-  surface_stored_cache(s.path(), "--voxel 0.55");
+  surface_stored_cache(s.path(), "--voxel 0.66");
   const Diff d = imgdiff(c, render_frame(s.path(), c.renderer), s.path());
   EXPECT_EQ(d.status, 1) << c.name() << ": a coarser surface passed with FLIP " << d.flip;
   EXPECT_GT(d.flip, 1.5 * c.threshold);
