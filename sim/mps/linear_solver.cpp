@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
 #include <stdexcept>
 #include <vector>
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 namespace mpsfx::mps {
@@ -162,16 +166,14 @@ public:
     return s;
   }
   std::string name() const override { return name_; }
+  void set_row_keys(const std::uint32_t* keys, std::size_t n) override {
+    if constexpr (requires(Preconditioner& p) { p.set_row_keys(keys, n); }) cg_.preconditioner().set_row_keys(keys, n);
+  }
 
 private:
   std::string name_;
   Eigen::ConjugateGradient<ParallelSpmv, Eigen::Lower | Eigen::Upper, Preconditioner> cg_;
 };
-
-// Ordering: the particles are already sorted by cell, which is a good bandwidth-reducing order, so the
-// incomplete factorisation keeps it (NaturalOrdering) instead of paying for AMD every step.
-using IcPreconditioner =
-    MatrixPreconditioner<Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>;
 
 // CHOLMOD 3.0 (SuiteSparse 5.12, Debian 12) opens OpenMP teams with a fixed num_threads clause inside its
 // supernodal numeric factorisation, even for supernodes of a few columns. On the bubble's systems (~900
@@ -190,24 +192,228 @@ void serialise_openmp() {
   (void)done;
 }
 
-class Cholmod final : public LinearSolver {
+// A CHOLMOD LLT of a matrix whose pattern may change between calls: the analysis (fill-reducing ordering,
+// symbolic factorisation) is redone only when the pattern differs from the last one analysed.
+template <class Llt = Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>>
+class CholmodFactor {
 public:
-  Cholmod() { serialise_openmp(); }
-  SolveStats solve(const SparseMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) override {
-    SolveStats s;
-    if (A.rows() == 0) return s;
-    auto t0 = Clock::now();
-    // The sparsity pattern changes every step (particles move), so the analysis (fill-reducing ordering and
-    // symbolic factorisation) is redone when it differs from the last one analysed; a second matrix of the same
-    // pattern in one step (the projection's density correction) is only factorised.
+  CholmodFactor() { serialise_openmp(); }
+  bool factorize(const SparseMatrix& A) {
     if (!same_pattern(A)) {
       llt_.analyzePattern(A);
       outer_.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
       inner_.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
     }
     llt_.factorize(A);
+    return llt_.info() == Eigen::Success;
+  }
+  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const { return llt_.solve(b); }
+  Eigen::ComputationInfo info() const { return llt_.info(); }
+
+private:
+  bool same_pattern(const SparseMatrix& A) const {
+    return A.isCompressed() && outer_.size() == std::size_t(A.outerSize() + 1) &&
+           inner_.size() == std::size_t(A.nonZeros()) &&
+           std::equal(outer_.begin(), outer_.end(), A.outerIndexPtr()) &&
+           std::equal(inner_.begin(), inner_.end(), A.innerIndexPtr());
+  }
+  Llt llt_;
+  std::vector<int> outer_, inner_;  // the pattern llt_ was analysed for
+};
+
+// Two-level additive preconditioner M^-1 = D^-1 + P Ac^-1 P^T: Jacobi on the fine level plus an exact solve on
+// a coarse space of plain aggregates (P piecewise constant, Ac = P^T A P), after the aggregation of Vanek, Mandel
+// & Brezina (1996, Computing 56:179): (1) every row whose neighbours are all still free makes an aggregate of
+// itself and them; (2) each free row joins the aggregate of its strongest neighbour from step 1; (3) rows left
+// (no aggregated neighbour) make aggregates of themselves and their free neighbours. Jacobi alone removes only
+// the error that varies from particle to particle; the error smooth over many particles is what made the CG
+// iteration count grow with resolution, and the coarse solve removes it. The greedy aggregation runs serially in
+// row order and Ac's rows are each summed in one order, so the preconditioner does not depend on the thread count.
+// Ac is SPD when A is (P has full column rank); CHOLMOD factorises it. The matrix changes every step, but slowly:
+// given the rows' keys (set_row_keys: the particle ids), the coarse level is rebuilt every kRefresh solves and
+// reused in between (a fixed SPD preconditioner for each solve, so CG stays exact; only its quality ages).
+class AggregationPreconditioner {
+public:
+  using StorageIndex = int;
+  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
+  AggregationPreconditioner() = default;
+  AggregationPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
+  AggregationPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
+  // Row keys (the particles' ids) of the next systems; empty: none.
+  void set_row_keys(const std::uint32_t* keys, std::size_t n) { keys_.assign(keys, keys + n); }
+  AggregationPreconditioner& compute(const ParallelSpmv& m) {
+    const SparseMatrix& A = m.matrix();
+    const Eigen::VectorXd d = A.diagonal();
+    inv_ = (d.array() != 0.0).select(d.cwiseInverse(), 1.0);
+    const bool keyed = keys_.size() == std::size_t(A.rows());
+    if (keyed && age_ > 0 && age_ < kRefresh) {
+      // The coarse level of an earlier system, its aggregates found again through the rows' keys. A row whose
+      // particle was in none (new to the system) joins the aggregate of its strongest neighbour that was (a row
+      // left out of every aggregate spoils the coarse correction around it: half the rows left out took 155
+      // iterations where Jacobi takes 90); one with no such neighbour gets no coarse correction, and an aggregate
+      // whose particles all left gets no residual. M stays SPD: D^-1 plus a positive semi-definite term.
+      const int n = static_cast<int>(A.rows());
+      agg_.resize(keys_.size());
+      for (int r = 0; r < n; ++r) agg_[r] = keys_[r] < label_.size() ? label_[keys_[r]] : -1;
+      const std::vector<int> known(agg_);
+      const int* outer = A.outerIndexPtr();
+      const int* inner = A.innerIndexPtr();
+      const double* val = A.valuePtr();
+      for (int r = 0; r < n; ++r) {
+        if (known[r] >= 0) continue;
+        double best = 0.0;
+        for (int q = outer[r]; q < outer[r + 1]; ++q)
+          if (inner[q] != r && known[inner[q]] >= 0 && std::abs(val[q]) > best) {
+            best = std::abs(val[q]);
+            agg_[r] = known[inner[q]];
+          }
+      }
+      ++age_;
+      return *this;
+    }
+    agg_.resize(A.rows());
+    nc_ = aggregate(A, agg_);
+    Ac_ = coarse_matrix(A, agg_, nc_);
+    ok_ = coarse_.factorize(Ac_);
+    age_ = 0;
+    if (keyed) {
+      label_.assign(*std::max_element(keys_.begin(), keys_.end()) + 1, -1);
+      for (std::size_t r = 0; r < keys_.size(); ++r) label_[keys_[r]] = agg_[r];
+      age_ = 1;
+    }
+    return *this;
+  }
+  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const {
+    rc_.setZero(nc_);
+    const int* agg = agg_.data();
+    for (Eigen::Index i = 0; i < b.size(); ++i)
+      if (agg[i] >= 0) rc_[agg[i]] += b.coeff(i);
+    ec_ = coarse_.solve(rc_);
+    Eigen::VectorXd z(b.size());
+    for (Eigen::Index i = 0; i < b.size(); ++i) z[i] = inv_[i] * b.coeff(i) + (agg[i] >= 0 ? ec_[agg[i]] : 0.0);
+    return z;
+  }
+  Eigen::ComputationInfo info() const { return ok_ ? Eigen::Success : Eigen::NumericalIssue; }
+  Eigen::Index rows() const { return inv_.size(); }
+  Eigen::Index cols() const { return inv_.size(); }
+  Eigen::Index coarse_size() const { return nc_; }
+
+private:
+  static int aggregate(const SparseMatrix& A, std::vector<int>& agg_) {
+    const int n = static_cast<int>(A.rows());
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    const double* val = A.valuePtr();
+    agg_.assign(n, -1);
+    int nc = 0;
+    for (int i = 0; i < n; ++i) {  // (1) seeds with all neighbours free
+      bool free = agg_[i] < 0;
+      for (int q = outer[i]; free && q < outer[i + 1]; ++q) free = agg_[inner[q]] < 0;
+      if (!free) continue;
+      agg_[i] = nc;
+      for (int q = outer[i]; q < outer[i + 1]; ++q) agg_[inner[q]] = nc;
+      ++nc;
+    }
+    std::vector<int> first(agg_);
+    for (int i = 0; i < n; ++i) {  // (2) the strongest neighbour aggregated in (1)
+      if (first[i] >= 0) continue;
+      double best = 0.0;
+      for (int q = outer[i]; q < outer[i + 1]; ++q) {
+        const int j = inner[q];
+        if (j != i && first[j] >= 0 && std::abs(val[q]) > best) { best = std::abs(val[q]); agg_[i] = first[j]; }
+      }
+    }
+    for (int i = 0; i < n; ++i) {  // (3) what is left
+      if (agg_[i] >= 0) continue;
+      agg_[i] = nc;
+      for (int q = outer[i]; q < outer[i + 1]; ++q)
+        if (agg_[inner[q]] < 0) agg_[inner[q]] = nc;
+      ++nc;
+    }
+    return nc;
+  }
+  // Ac = P^T A P: row I sums the rows of its members (in row order), each entry into column agg(j). Rows of Ac
+  // are independent, so they are built in parallel; each is summed in the same order on any thread count.
+  static SparseMatrix coarse_matrix(const SparseMatrix& A, const std::vector<int>& agg, int nc) {
+    const int n = static_cast<int>(A.rows());
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    const double* val = A.valuePtr();
+    std::vector<int> start(nc + 1, 0), members(n);
+    for (int i = 0; i < n; ++i) ++start[agg[i] + 1];
+    for (int c = 0; c < nc; ++c) start[c + 1] += start[c];
+    {
+      std::vector<int> fill(start.begin(), start.end() - 1);
+      for (int i = 0; i < n; ++i) members[fill[agg[i]]++] = i;
+    }
+    std::vector<std::vector<std::pair<int, double>>> rows(nc);
+    tbb::enumerable_thread_specific<std::vector<int>> slots([nc] { return std::vector<int>(nc, -1); });
+    tbb::parallel_for(tbb::blocked_range<int>(0, nc, 16), [&](const auto& range) {
+      std::vector<int>& slot = slots.local();
+      for (int c = range.begin(); c != range.end(); ++c) {
+        auto& row = rows[c];
+        for (int k = start[c]; k < start[c + 1]; ++k) {
+          const int i = members[k];
+          for (int q = outer[i]; q < outer[i + 1]; ++q) {
+            const int J = agg[inner[q]];
+            if (slot[J] < 0) { slot[J] = static_cast<int>(row.size()); row.emplace_back(J, 0.0); }
+            row[slot[J]].second += val[q];
+          }
+        }
+        for (const auto& e : row) slot[e.first] = -1;
+        std::sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      }
+    });
+    SparseMatrix Ac(nc, nc);
+    std::size_t nnz = 0;
+    for (const auto& row : rows) nnz += row.size();
+    Ac.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    int* ao = Ac.outerIndexPtr();
+    int* ai = Ac.innerIndexPtr();
+    double* av = Ac.valuePtr();
+    ao[0] = 0;
+    for (int c = 0, k = 0; c < nc; ++c) {
+      for (const auto& e : rows[c]) { ai[k] = e.first; av[k] = e.second; ++k; }
+      ao[c + 1] = static_cast<int>(ao[c] + rows[c].size());
+    }
+    return Ac;
+  }
+
+  Eigen::VectorXd inv_;
+  std::vector<int> agg_;
+  int nc_ = 0;
+  SparseMatrix Ac_;
+  mutable Eigen::VectorXd rc_, ec_;
+  // Keyed systems (a time series of PPEs on moving particles) rebuild the coarse level every kRefresh solves and
+  // reuse it in between: its setup (aggregation, A_c, factorisation) costs as much as ~15 CG iterations at 64k.
+  // 64k dam break, first 0.5 s (2026-12-17): rebuilt every solve 16.2 iterations and 67 ms a step (setup 30 ms),
+  // every 10th 17.3 and 50 ms, every 20th 18.5 and 50 ms; Jacobi 54.8 and 116 ms.
+  static constexpr int kRefresh = 10;
+  std::vector<std::uint32_t> keys_;
+  std::vector<int> label_;  // aggregate of each key at the last rebuild, or -1
+  int age_ = 0;             // solves since the last rebuild (0: none yet or not keyed)
+  // Coarse systems of ~10^3 unknowns: the simplicial factorisation is faster to compute and to solve with than
+  // the supernodal one there (64k dam break, 1290 coarse unknowns: factor 13.5 vs 16.6 ms, solve 0.20 vs 0.46 ms).
+  CholmodFactor<Eigen::CholmodSimplicialLLT<SparseMatrix, Eigen::Lower>> coarse_;
+  bool ok_ = true;
+};
+
+// Ordering: the particles are already sorted by cell, which is a good bandwidth-reducing order, so the
+// incomplete factorisation keeps it (NaturalOrdering) instead of paying for AMD every step.
+using IcPreconditioner =
+    MatrixPreconditioner<Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>;
+
+class Cholmod final : public LinearSolver {
+public:
+  SolveStats solve(const SparseMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) override {
+    SolveStats s;
+    if (A.rows() == 0) return s;
+    auto t0 = Clock::now();
+    // The sparsity pattern changes every step (particles move); a second matrix of the same pattern in one step
+    // (the projection's density correction) is only factorised (CholmodFactor).
+    const bool ok = llt_.factorize(A);
     s.factor_seconds = seconds_since(t0);
-    if (llt_.info() != Eigen::Success) {
+    if (!ok) {
       s.converged = false;
       return s;
     }
@@ -222,14 +428,7 @@ public:
   bool direct() const override { return true; }
 
 private:
-  bool same_pattern(const SparseMatrix& A) const {
-    return A.isCompressed() && outer_.size() == std::size_t(A.outerSize() + 1) &&
-           inner_.size() == std::size_t(A.nonZeros()) &&
-           std::equal(outer_.begin(), outer_.end(), A.outerIndexPtr()) &&
-           std::equal(inner_.begin(), inner_.end(), A.innerIndexPtr());
-  }
-  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt_;
-  std::vector<int> outer_, inner_;  // the pattern llt_ was analysed for
+  CholmodFactor<> llt_;
 };
 
 }  // namespace
@@ -237,6 +436,7 @@ private:
 std::unique_ptr<LinearSolver> make_linear_solver(const std::string& name, double tol, int maxit) {
   if (name == "iccg") return std::make_unique<EigenCg<IcPreconditioner>>(name, tol, maxit);
   if (name == "cg_jacobi") return std::make_unique<EigenCg<JacobiPreconditioner>>(name, tol, maxit);
+  if (name == "cg_aggregation") return std::make_unique<EigenCg<AggregationPreconditioner>>(name, tol, maxit);
   if (name == "cholmod") return std::make_unique<Cholmod>();
   throw std::invalid_argument("unknown linear solver: " + name);
 }

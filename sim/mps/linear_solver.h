@@ -1,5 +1,7 @@
 #pragma once
 // Linear solvers for the pressure Poisson equation A p = b (A symmetric positive definite, both triangles stored).
+#include <cstdint>
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -26,9 +28,13 @@ public:
   // A direct solver keeps no state between solves that another right-hand side or matrix could spoil (iterative
   // ones keep their warm start in x, which the caller owns), so one instance may serve several systems.
   virtual bool direct() const { return false; }
+  // A stable key for each row of the next systems (the particle ids of a PPE's unknowns), for solvers that reuse
+  // work from earlier systems whose rows were the same particles (cg_aggregation's coarse level). Optional.
+  virtual void set_row_keys(const std::uint32_t* keys, std::size_t n) {}
 };
 
-// "iccg": Eigen CG + IncompleteCholesky; "cg_jacobi": Eigen CG + diagonal; "cholmod": CHOLMOD supernodal LLT.
+// "iccg": Eigen CG + IncompleteCholesky; "cg_jacobi": Eigen CG + diagonal; "cg_aggregation": Eigen CG + a two-level
+// preconditioner (diagonal + a coarse solve on plain aggregates); "cholmod": CHOLMOD supernodal LLT.
 std::unique_ptr<LinearSolver> make_linear_solver(const std::string& name, double tolerance, int max_iterations);
 
 }  // namespace mpsfx::mps

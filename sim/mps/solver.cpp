@@ -375,6 +375,9 @@ void MpsSolver<D>::assemble_ppe(double dt) {
 
 template <int D>
 SolveStats MpsSolver<D>::solve_ppe() {
+  std::vector<std::uint32_t> keys(row_particle_.size());
+  for (std::size_t r = 0; r < keys.size(); ++r) keys[r] = p_.id[row_particle_[r]];
+  solver_->set_row_keys(keys.data(), keys.size());
   SolveStats st = solver_->solve(A_, b_, x_);
   for (std::size_t i = 0; i < p_.size(); ++i) p_.p[i] = 0.0;
   for (std::size_t r = 0; r < row_particle_.size(); ++r) {

@@ -40,7 +40,7 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
                  ? S::Source::TanakaMasunaga2010 : S::Source::KoshizukaOka1996;
   s.laplacian = p.choice("laplacian", "standard", {"standard", "higher_order"}) == "higher_order"
                     ? S::Laplacian::KhayyerGotoh2010 : S::Laplacian::KoshizukaOka1996;
-  s.linear_solver = p.choice("linear_solver", "iccg", {"iccg", "cg_jacobi", "cholmod"});
+  s.linear_solver = p.choice("linear_solver", "iccg", {"iccg", "cg_jacobi", "cg_aggregation", "cholmod"});
   s.tolerance = p.number("tolerance", 1e-8, Range{0.0, 1.0, true, true});
   s.max_iterations = p.integer("max_iterations", 2000, Range::closed(1, 1e7));
   s.mixed_gamma = p.number("mixed_gamma", 0.01, Range::closed(0, 1));
