@@ -46,7 +46,7 @@ std::vector<Config> configs(bool quick) {
     for (const char* s : {"standard", "mixed"}) add({"", r, s});
   for (int r : {20, 30}) add({"", r, "standard", "higher_order"});
   add({"", 30, "mixed", "higher_order"});
-  for (const char* lin : {"cg_jacobi", "cholmod"}) add({"", 30, "standard", "standard", lin});
+  for (const char* lin : {"cg_jacobi", "cg_aggregation", "cholmod"}) add({"", 30, "standard", "standard", lin});
   for (double c : {0.1, 0.3, 0.4}) add({"", 30, "standard", "standard", "iccg", c});
   for (double c : {0.3, 0.4}) add({"", 30, "mixed", "standard", "iccg", c});
   for (double tol : {1e-3, 1e-5}) add({"", 30, "standard", "standard", "iccg", 0.2, tol});
