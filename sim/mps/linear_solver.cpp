@@ -94,6 +94,12 @@ namespace {
 // Eigen's preconditioners read the matrix itself; these take it out of the product wrapper. Jacobi has its own
 // class: Eigen's DiagonalPreconditioner behind MatrixPreconditioner gives the same iterates but made the 8k solve
 // 5.3 ms instead of 4.1 ms (BM_PpeSolve/cg_jacobi_8k, 23 iterations, 2026-12-17).
+// D^-1 of A's diagonal, 1 where a diagonal entry is 0.
+Eigen::VectorXd inverse_diagonal(const SparseMatrix& A) {
+  const Eigen::VectorXd d = A.diagonal();
+  return (d.array() != 0.0).select(d.cwiseInverse(), 1.0);
+}
+
 class JacobiPreconditioner {
 public:
   using StorageIndex = int;
@@ -103,8 +109,7 @@ public:
   JacobiPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
   JacobiPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
   JacobiPreconditioner& compute(const ParallelSpmv& m) {
-    const Eigen::VectorXd d = m.matrix().diagonal();
-    inv_ = (d.array() != 0.0).select(d.cwiseInverse(), 1.0);
+    inv_ = inverse_diagonal(m.matrix());
     return *this;
   }
   template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const { return inv_.cwiseProduct(b); }
@@ -243,8 +248,7 @@ public:
   void set_row_keys(const std::uint32_t* keys, std::size_t n) { keys_.assign(keys, keys + n); }
   AggregationPreconditioner& compute(const ParallelSpmv& m) {
     const SparseMatrix& A = m.matrix();
-    const Eigen::VectorXd d = A.diagonal();
-    inv_ = (d.array() != 0.0).select(d.cwiseInverse(), 1.0);
+    inv_ = inverse_diagonal(A);
     const bool keyed = keys_.size() == std::size_t(A.rows());
     if (keyed && age_ > 0 && age_ < kRefresh) {
       // The coarse level of an earlier system, its aggregates found again through the rows' keys. A row whose
@@ -252,26 +256,12 @@ public:
       // left out of every aggregate spoils the coarse correction around it: half the rows left out took 155
       // iterations where Jacobi takes 90); one with no such neighbour gets no coarse correction, and an aggregate
       // whose particles all left gets no residual. M stays SPD: D^-1 plus a positive semi-definite term.
-      const int n = static_cast<int>(A.rows());
       agg_.resize(keys_.size());
-      for (int r = 0; r < n; ++r) agg_[r] = keys_[r] < label_.size() ? label_[keys_[r]] : -1;
-      const std::vector<int> known(agg_);
-      const int* outer = A.outerIndexPtr();
-      const int* inner = A.innerIndexPtr();
-      const double* val = A.valuePtr();
-      for (int r = 0; r < n; ++r) {
-        if (known[r] >= 0) continue;
-        double best = 0.0;
-        for (int q = outer[r]; q < outer[r + 1]; ++q)
-          if (inner[q] != r && known[inner[q]] >= 0 && std::abs(val[q]) > best) {
-            best = std::abs(val[q]);
-            agg_[r] = known[inner[q]];
-          }
-      }
+      for (std::size_t r = 0; r < keys_.size(); ++r) agg_[r] = keys_[r] < label_.size() ? label_[keys_[r]] : -1;
+      join_strongest_neighbour(A, agg_);
       ++age_;
       return *this;
     }
-    agg_.resize(A.rows());
     nc_ = aggregate(A, agg_);
     Ac_ = coarse_matrix(A, agg_, nc_);
     ok_ = coarse_.factorize(Ac_);
@@ -299,35 +289,43 @@ public:
   Eigen::Index coarse_size() const { return nc_; }
 
 private:
-  static int aggregate(const SparseMatrix& A, std::vector<int>& agg_) {
+  // Every row without an aggregate (agg < 0) joins the aggregate of its strongest neighbour that had one before
+  // this pass (so joins do not chain); rows with no such neighbour stay at -1.
+  static void join_strongest_neighbour(const SparseMatrix& A, std::vector<int>& agg) {
     const int n = static_cast<int>(A.rows());
     const int* outer = A.outerIndexPtr();
     const int* inner = A.innerIndexPtr();
     const double* val = A.valuePtr();
-    agg_.assign(n, -1);
-    int nc = 0;
-    for (int i = 0; i < n; ++i) {  // (1) seeds with all neighbours free
-      bool free = agg_[i] < 0;
-      for (int q = outer[i]; free && q < outer[i + 1]; ++q) free = agg_[inner[q]] < 0;
-      if (!free) continue;
-      agg_[i] = nc;
-      for (int q = outer[i]; q < outer[i + 1]; ++q) agg_[inner[q]] = nc;
-      ++nc;
-    }
-    std::vector<int> first(agg_);
-    for (int i = 0; i < n; ++i) {  // (2) the strongest neighbour aggregated in (1)
-      if (first[i] >= 0) continue;
+    const std::vector<int> before(agg);
+    for (int i = 0; i < n; ++i) {
+      if (before[i] >= 0) continue;
       double best = 0.0;
       for (int q = outer[i]; q < outer[i + 1]; ++q) {
         const int j = inner[q];
-        if (j != i && first[j] >= 0 && std::abs(val[q]) > best) { best = std::abs(val[q]); agg_[i] = first[j]; }
+        if (j != i && before[j] >= 0 && std::abs(val[q]) > best) { best = std::abs(val[q]); agg[i] = before[j]; }
       }
     }
+  }
+  static int aggregate(const SparseMatrix& A, std::vector<int>& agg) {
+    const int n = static_cast<int>(A.rows());
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    agg.assign(n, -1);
+    int nc = 0;
+    for (int i = 0; i < n; ++i) {  // (1) seeds with all neighbours free
+      bool free = agg[i] < 0;
+      for (int q = outer[i]; free && q < outer[i + 1]; ++q) free = agg[inner[q]] < 0;
+      if (!free) continue;
+      agg[i] = nc;
+      for (int q = outer[i]; q < outer[i + 1]; ++q) agg[inner[q]] = nc;
+      ++nc;
+    }
+    join_strongest_neighbour(A, agg);  // (2)
     for (int i = 0; i < n; ++i) {  // (3) what is left
-      if (agg_[i] >= 0) continue;
-      agg_[i] = nc;
+      if (agg[i] >= 0) continue;
+      agg[i] = nc;
       for (int q = outer[i]; q < outer[i + 1]; ++q)
-        if (agg_[inner[q]] < 0) agg_[inner[q]] = nc;
+        if (agg[inner[q]] < 0) agg[inner[q]] = nc;
       ++nc;
     }
     return nc;
