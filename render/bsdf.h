@@ -45,6 +45,21 @@ inline float G(const Eigen::Vector3f& wo, const Eigen::Vector3f& wi, float alpha
   return 1.0f / (1.0f + lambda(wo, alpha) + lambda(wi, alpha));
 }
 
+// cos(theta) (1 + 2 lambda(w)) = sqrt(cos^2 + alpha^2 sin^2) for cos(theta) > 0: the form in which the masking
+// terms below share their divisions. With S_o, S_i of wo and wi (both above the surface),
+//   G(wo, wi) = 2 c_o c_i / (S_o c_i + S_i c_o),   G1(wo) = 2 c_o / (S_o + c_o).
+inline float smith_S(float cos_theta, float alpha) {
+  const float c2 = cos_theta * cos_theta;
+  return std::sqrt(c2 + alpha * alpha * std::max(0.0f, 1.0f - c2));
+}
+
+// D(wm) for the half vector h = wo + wi of a reflection, unnormalised (|h|^2 = h2, h.z = hz): no square root.
+inline float D_half(float hz, float h2, float alpha) {
+  const float a2 = alpha * alpha;
+  const float q = hz * hz * (a2 - 1.0f) + h2;
+  return a2 * h2 * h2 / (kPi * q * q);
+}
+
 // Density of visible normals seen from w (normalised over wm).
 inline float D_visible(const Eigen::Vector3f& w, const Eigen::Vector3f& wm, float alpha) {
   const float cw = std::abs(w.z());
@@ -54,19 +69,21 @@ inline float D_visible(const Eigen::Vector3f& w, const Eigen::Vector3f& wm, floa
 
 // Heitz 2018: sample a visible normal for a view direction w (flipped into the upper hemisphere).
 inline Eigen::Vector3f sample_visible(Eigen::Vector3f w, float alpha, float u1, float u2) {
-  Eigen::Vector3f wh = Eigen::Vector3f(alpha * w.x(), alpha * w.y(), w.z()).normalized();
+  Eigen::Vector3f wh = unit(Eigen::Vector3f(alpha * w.x(), alpha * w.y(), w.z()));
   if (wh.z() < 0.0f) wh = -wh;
   const float len2 = wh.x() * wh.x() + wh.y() * wh.y();
-  const Eigen::Vector3f t1 = len2 > 1e-14f ? Eigen::Vector3f(-wh.y(), wh.x(), 0.0f) / std::sqrt(len2)
+  const Eigen::Vector3f t1 = len2 > 1e-14f ? Eigen::Vector3f(Eigen::Vector3f(-wh.y(), wh.x(), 0.0f) *
+                                                             (1.0f / std::sqrt(len2)))
                                            : Eigen::Vector3f(1.0f, 0.0f, 0.0f);
   const Eigen::Vector3f t2 = wh.cross(t1);
-  const float r = std::sqrt(u1), phi = 2.0f * kPi * u2;
-  float p1 = r * std::cos(phi), p2 = r * std::sin(phi);
+  // A uniform point on the unit disk (Heitz samples it in polar form; the concentric map has the same density).
+  const Eigen::Vector2f disk = square_to_disk(u1, u2);
+  float p1 = disk.x(), p2 = disk.y();
   const float s = 0.5f * (1.0f + wh.z());
   p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
   const float pz = std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2));
   const Eigen::Vector3f nh = p1 * t1 + p2 * t2 + pz * wh;
-  return Eigen::Vector3f(alpha * nh.x(), alpha * nh.y(), std::max(1e-6f, nh.z())).normalized();
+  return unit(Eigen::Vector3f(alpha * nh.x(), alpha * nh.y(), std::max(1e-6f, nh.z())));
 }
 
 }  // namespace ggx
@@ -82,33 +99,39 @@ inline float fresnel_dielectric(float cos_i, float eta) {
   const float sin2_t = (1.0f - cos_i * cos_i) / (eta * eta);
   if (sin2_t >= 1.0f) return 1.0f;
   const float cos_t = std::sqrt(std::max(0.0f, 1.0f - sin2_t));
-  const float r_par = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-  const float r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-  return 0.5f * (r_par * r_par + r_perp * r_perp);
+  // r_par = A / B, r_perp = C / D, summed over one division (B, D > 0 here).
+  const float A = eta * cos_i - cos_t, B = eta * cos_i + cos_t;
+  const float C = cos_i - eta * cos_t, D = cos_i + eta * cos_t;
+  const float B2 = B * B, D2 = D * D;
+  return 0.5f * (A * A * D2 + C * C * B2) / (B2 * D2);
 }
 
 // Fresnel reflectance of a conductor with complex index eta + i k (incident medium of index 1), in the real-valued
 // closed form (as in pbrt-v3's FrConductor): std::complex arithmetic would call libgcc's NaN-safe helpers per
-// operation without -ffast-math.
-inline float fresnel_complex(float cos_i, float eta, float k) {
+// operation without -ffast-math. The three colour channels go through one 4-wide evaluation.
+inline Eigen::Array4f fresnel_conductor4(float cos_i, const Eigen::Array4f& eta, const Eigen::Array4f& k) {
   cos_i = std::clamp(cos_i, 0.0f, 1.0f);
   const float c2 = cos_i * cos_i, s2 = 1.0f - c2;
-  const float eta2 = eta * eta, k2 = k * k;
-  const float t0 = eta2 - k2 - s2;
-  const float a2b2 = std::sqrt(std::max(0.0f, t0 * t0 + 4.0f * eta2 * k2));
-  const float t1 = a2b2 + c2;
-  const float a = std::sqrt(std::max(0.0f, 0.5f * (a2b2 + t0)));
-  const float t2 = 2.0f * cos_i * a;
-  const float rs = (t1 - t2) / (t1 + t2);
-  const float t3 = c2 * a2b2 + s2 * s2;
-  const float t4 = t2 * s2;
-  const float rp = rs * (t3 - t4) / (t3 + t4);
-  return 0.5f * (rp + rs);
+  const Eigen::Array4f eta2 = eta * eta, k2 = k * k;
+  const Eigen::Array4f t0 = eta2 - k2 - s2;
+  const Eigen::Array4f a2b2 = (t0 * t0 + 4.0f * eta2 * k2).max(0.0f).sqrt();
+  const Eigen::Array4f t1 = a2b2 + c2;
+  const Eigen::Array4f a = (0.5f * (a2b2 + t0)).max(0.0f).sqrt();
+  const Eigen::Array4f t2 = 2.0f * cos_i * a;
+  const Eigen::Array4f t3 = c2 * a2b2 + s2 * s2;
+  const Eigen::Array4f t4 = t2 * s2;
+  // rs = (t1 - t2) / (t1 + t2), rp = rs (t3 - t4) / (t3 + t4): (rs + rp) / 2 = rs t3 / (t3 + t4), one division
+  return (t1 - t2) * t3 / ((t1 + t2) * (t3 + t4));
+}
+
+inline float fresnel_complex(float cos_i, float eta, float k) {
+  return fresnel_conductor4(cos_i, Eigen::Array4f::Constant(eta), Eigen::Array4f::Constant(k))[0];
 }
 
 inline Rgb fresnel_conductor(float cos_i, const Rgb& eta, const Rgb& k) {
-  return {fresnel_complex(cos_i, eta[0], k[0]), fresnel_complex(cos_i, eta[1], k[1]),
-          fresnel_complex(cos_i, eta[2], k[2])};
+  const Eigen::Array4f r = fresnel_conductor4(cos_i, Eigen::Array4f(eta[0], eta[1], eta[2], 1.0f),
+                                              Eigen::Array4f(k[0], k[1], k[2], 0.0f));
+  return {r[0], r[1], r[2]};
 }
 
 inline Eigen::Vector3f reflect(const Eigen::Vector3f& wo, const Eigen::Vector3f& n) {
@@ -123,10 +146,11 @@ inline bool refract(const Eigen::Vector3f& wi, Eigen::Vector3f n, float eta, flo
     cos_i = -cos_i;
     n = -n;
   }
-  const float sin2_t = std::max(0.0f, 1.0f - cos_i * cos_i) / (eta * eta);
+  const float inv_eta = 1.0f / eta;
+  const float sin2_t = std::max(0.0f, 1.0f - cos_i * cos_i) * (inv_eta * inv_eta);
   if (sin2_t >= 1.0f) return false;
   const float cos_t = std::sqrt(1.0f - sin2_t);
-  wt = -wi / eta + (cos_i / eta - cos_t) * n;
+  wt = -wi * inv_eta + (cos_i * inv_eta - cos_t) * n;
   etap = eta;
   return true;
 }
@@ -165,8 +189,12 @@ public:
       b.alpha_ = std::max(b.alpha_, 1e-3f);
       const float f0 = (m.ior - 1.0f) / (m.ior + 1.0f);
       b.rs_ = f0 * f0;
+      b.kd_ = 28.0f / (23.0f * kPi) * (1.0f - b.rs_);
       b.spec_prob_ = b.plastic_spec_prob(wo_z);
     }
+    b.wo_z_ = wo_z;
+    if (m.type == MaterialType::Plastic || (m.type == MaterialType::Conductor && !b.is_delta()))
+      b.view_ = b.view_terms(wo_z);
     return b;
   }
 
@@ -196,11 +224,12 @@ public:
       case MaterialType::Plastic: return plastic_eval(wo, wi, pdf, want_pdf);
       case MaterialType::Conductor: {
         if (is_delta() || wo.z() <= 0 || wi.z() <= 0) return Rgb::Zero();
-        const Eigen::Vector3f wm = (wo + wi).normalized();
-        const float d = ggx::D(wm, alpha_), lo = ggx::lambda(wo, alpha_), li = ggx::lambda(wi, alpha_);
-        // D_visible(wo, wm) / (4 wo.wm) = G1(wo) D / (4 cos_o)
-        pdf = d / ((1.0f + lo) * 4.0f * wo.z());
-        return d / (1.0f + lo + li) * fresnel_conductor(wo.dot(wm), cond_eta_, cond_k_) / (4.0f * wo.z() * wi.z());
+        const Eigen::Vector3f h = wo + wi;  // wo.wm = |h| / 2 for unit wo, wi
+        const float h2 = h.squaredNorm(), d = ggx::D_half(h.z(), h2, alpha_);
+        const View v = view(wo);
+        pdf = d * v.pdf_scale;
+        return d / glossy_denominator(v, wo.z(), wi.z()) *
+               fresnel_conductor(0.5f * std::sqrt(h2), cond_eta_, cond_k_);
       }
       case MaterialType::Dielectric:
         if (is_delta()) return Rgb::Zero();
@@ -251,7 +280,7 @@ public:
         if (s.wi.z() <= 0) return false;
         const Rgb fv = plastic_eval(wo, s.wi, s.pdf, true);
         if (!(s.pdf > 0.0f)) return false;
-        s.weight = fv * s.wi.z() / s.pdf;
+        s.weight = fv * (s.wi.z() / s.pdf);
         return true;
       }
       case MaterialType::Conductor: {
@@ -268,7 +297,7 @@ public:
         if (s.wi.z() <= 0) return false;
         const Rgb fv = eval(wo, s.wi, s.pdf, true);
         if (!(s.pdf > 0.0f)) return false;
-        s.weight = fv * s.wi.z() / s.pdf;
+        s.weight = fv * (s.wi.z() / s.pdf);
         return true;
       }
       case MaterialType::Dielectric: return is_delta() ? smooth_dielectric_sample(wo, uc, s)
@@ -285,21 +314,44 @@ private:
     return std::clamp(fo / (fo + wd), 0.1f, 0.9f);
   }
 
+  // The glossy lobes' per-view constants (wo.z > 0): S_o of ggx::smith_S, the factor taking D to the visible-normal
+  // lobe's density G1(wo) D / (4 c_o) = D / (2 (S_o + c_o)), and the diffuse coupling's p5(c_o). make() computes them
+  // for its wo_z; a query from another direction recomputes them.
+  struct View {
+    float S = 1.0f, pdf_scale = 0.25f, p5 = 1.0f;
+  };
+
+  static float p5(float c) {
+    const float x = 1.0f - 0.5f * c, x2 = x * x;
+    return 1.0f - x2 * x2 * x;
+  }
+
+  View view_terms(float c) const {
+    View v;
+    if (!(c > 0.0f)) return v;
+    v.S = ggx::smith_S(c, alpha_);
+    v.pdf_scale = 1.0f / (2.0f * (v.S + c));
+    v.p5 = p5(c);
+    return v;
+  }
+
+  View view(const Eigen::Vector3f& wo) const { return wo.z() == wo_z_ ? view_ : view_terms(wo.z()); }
+
+  // D G / (4 c_o c_i) = D / (2 (S_o c_i + S_i c_o)) with G the height-correlated Smith term: this is the
+  // denominator.
+  float glossy_denominator(const View& v, float co, float ci) const {
+    return 2.0f * (v.S * ci + ggx::smith_S(ci, alpha_) * co);
+  }
+
   Rgb plastic_eval(const Eigen::Vector3f& wo, const Eigen::Vector3f& wi, float& pdf, bool want_pdf) const {
     pdf = 0.0f;
     if (wo.z() <= 0 || wi.z() <= 0) return Rgb::Zero();
-    const Eigen::Vector3f wm = (wo + wi).normalized();
-    const float d = ggx::D(wm, alpha_), lo = ggx::lambda(wo, alpha_), li = ggx::lambda(wi, alpha_);
-    const float spec = d / (1.0f + lo + li) * fresnel_dielectric(wo.dot(wm), eta_) / (4.0f * wo.z() * wi.z());
-    auto p5 = [](float c) {
-      const float x = 1.0f - 0.5f * c, x2 = x * x;
-      return 1.0f - x2 * x2 * x;
-    };
-    const float k = 28.0f / (23.0f * kPi) * (1.0f - rs_) * p5(wi.z()) * p5(wo.z());
-    if (want_pdf) {
-      const float ps = spec_prob_;
-      pdf = ps * d / ((1.0f + lo) * 4.0f * wo.z()) + (1.0f - ps) * wi.z() * kInvPi;
-    }
+    const Eigen::Vector3f h = wo + wi;  // wo.wm = |h| / 2 for unit wo, wi
+    const float h2 = h.squaredNorm(), d = ggx::D_half(h.z(), h2, alpha_);
+    const View v = view(wo);
+    const float spec = d * fresnel_dielectric(0.5f * std::sqrt(h2), eta_) / glossy_denominator(v, wo.z(), wi.z());
+    const float k = kd_ * p5(wi.z()) * v.p5;  // Ashikhmin & Shirley's diffuse under the coat
+    if (want_pdf) pdf = spec_prob_ * d * v.pdf_scale + (1.0f - spec_prob_) * wi.z() * kInvPi;
     return spec + k * albedo_;
   }
 
@@ -386,6 +438,9 @@ private:
   float eta_ = 1.5f;
   float rs_ = 0.04f;
   float spec_prob_ = 0.5f;
+  float kd_ = 0.0f;  // plastic: 28 / (23 pi) (1 - rs)
+  float wo_z_ = 1.0f;
+  View view_;
   Rgb cond_eta_ = Rgb::Ones(), cond_k_ = Rgb::Zero();
 };
 

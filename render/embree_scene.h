@@ -1,7 +1,9 @@
 #pragma once
 // Embree 3 plumbing shared by the path tracer and the preview's sanity checks: one device, one BVH per frame.
 // Internal to render/ (.cpp files only): it pulls in the Embree headers.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -27,6 +29,21 @@ private:
   RTCDevice device_ = nullptr;
 };
 
+// A unit vector in three signed 16-bit fixed-point components (resolution 3e-5): the shading normals' storage,
+// half the memory of floats, so more of a large mesh's normals stay in cache for the incoherent rays.
+struct PackedNormal {
+  std::int16_t c[3];
+  static PackedNormal pack(const Eigen::Vector3f& n) {
+    PackedNormal p;
+    for (int i = 0; i < 3; ++i) p.c[i] = static_cast<std::int16_t>(std::lrint(std::clamp(n[i], -1.0f, 1.0f) * 32767.0f));
+    return p;
+  }
+  Eigen::Vector3f unpack() const {
+    return Eigen::Vector3f(static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])) *
+           (1.0f / 32767.0f);
+  }
+};
+
 // What a hit's geometry ID refers to.
 struct GeomData {
   enum Kind : std::uint8_t { Mesh, Floor, Light } kind = Mesh;
@@ -35,7 +52,7 @@ struct GeomData {
   int mesh = -1;      // FrameScene::meshes index
   const Eigen::Vector3f* positions = nullptr;
   const Eigen::Vector3f* normals = nullptr;  // null: flat shading
-  const std::array<Eigen::Vector3f, 3>* corner_normals = nullptr;  // per triangle, its vertices' normals
+  const std::array<PackedNormal, 3>* corner_normals = nullptr;  // per triangle, its vertices' normals (unit)
   const std::array<std::uint32_t, 3>* triangles = nullptr;
 };
 
@@ -61,7 +78,7 @@ private:
   std::vector<GeomData> geoms_;
   std::vector<Eigen::Vector3f> floor_pos_, floor_nrm_, light_pos_;
   // Vertex normals gathered per triangle: one cache line per shading normal instead of three scattered loads.
-  std::vector<std::vector<std::array<Eigen::Vector3f, 3>>> corner_normals_;
+  std::vector<std::vector<std::array<PackedNormal, 3>>> corner_normals_;
   std::vector<std::array<std::uint32_t, 3>> quad_tris_;
   float epsilon_ = 1e-4f;
   double build_seconds_ = 0.0;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <new>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -48,7 +49,7 @@ struct Ctx {
   Media camera_media;
   int n_lights = 0;  // area lights + sky
   float p_select = 0.0f;
-  float eps = 1e-4f;
+  float eps = 1e-4f;  // the scene's ray offset; each vertex adds a few ulps of its position (its `eps`)
   bool transmit_shadows = false;  // no caustics: shadow rays pass smooth dielectrics (RenderConfig::caustics)
 };
 
@@ -91,6 +92,24 @@ inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent
   return h;
 }
 
+// Camera rays go to Embree eight at a time, a 4 x 2 block of pixels: coherent rays share the packet's traversal
+// (2.7 times the single-ray rate here for a frame-filling mesh). Later rays of a path are incoherent and go singly.
+constexpr int kPacketW = 4, kPacketH = 2, kPacket = kPacketW * kPacketH;
+static_assert(kTile % kPacketW == 0 && kTile % kPacketH == 0);
+
+inline Hit packet_hit(const RTCRayHit8& rh, int lane) {
+  Hit h;
+  if (rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return h;
+  h.found = true;
+  h.t = rh.ray.tfar[lane];
+  h.u = rh.hit.u[lane];
+  h.v = rh.hit.v[lane];
+  h.ng = {rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]};
+  h.geom = rh.hit.geomID[lane];
+  h.prim = rh.hit.primID[lane];
+  return h;
+}
+
 inline bool occluded(RTCScene scene, const Vec3& o, const Vec3& d, float tmax) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -113,9 +132,10 @@ inline bool occluded(RTCScene scene, const Vec3& o, const Vec3& d, float tmax) {
 
 // Beer–Lambert transmittance over distance t inside material m (t may be infinite).
 inline Rgb transmittance(const Material& m, float t) {
-  Rgb tr;
-  for (int c = 0; c < 3; ++c) tr[c] = m.absorption[c] > 0.0f ? std::exp(-m.absorption[c] * t) : 1.0f;
-  return tr;
+  // The three channels through one 4-wide exp (Eigen's, plain arithmetic: the same bits on every x86-64).
+  const Eigen::Array4f a(m.absorption[0], m.absorption[1], m.absorption[2], 0.0f);
+  const Eigen::Array4f tr = (a > 0.0f).select((-a * t).exp(), Eigen::Array4f::Ones());
+  return {tr[0], tr[1], tr[2]};
 }
 
 struct LightSample {
@@ -134,8 +154,9 @@ inline bool sample_light(const Ctx& c, const Vec3& p, float us, float u1, float 
     const Vec3 to = q - p;
     const float d2 = to.squaredNorm();
     if (d2 <= 0.0f) return false;
-    ls.dist = std::sqrt(d2);
-    ls.wi = to / ls.dist;
+    const float inv_dist = 1.0f / std::sqrt(d2);
+    ls.dist = d2 * inv_dist;
+    ls.wi = to * inv_dist;
     const float cos_l = -ls.wi.dot(l.normal);
     if (cos_l <= 0.0f) return false;
     ls.pdf = c.p_select * d2 / (cos_l * l.area());
@@ -154,13 +175,13 @@ inline bool sample_light(const Ctx& c, const Vec3& p, float us, float u1, float 
 inline bool surface_normals(const GeomData& g, const Hit& h, Vec3& ng, Vec3& ns) {
   const float ngl = h.ng.norm();
   if (!(ngl > 0.0f)) return false;
-  ng = h.ng / ngl;
+  ng = h.ng * (1.0f / ngl);
   ns = ng;
   if (g.corner_normals) {
     const auto& cn = g.corner_normals[h.prim];
-    ns = (1.0f - h.u - h.v) * cn[0] + h.u * cn[1] + h.v * cn[2];
-    const float l = ns.norm();
-    ns = l > 0.0f ? Vec3(ns / l) : ng;
+    ns = (1.0f - h.u - h.v) * cn[0].unpack() + h.u * cn[1].unpack() + h.v * cn[2].unpack();
+    const float l2 = ns.squaredNorm();
+    ns = l2 > 0.0f ? Vec3(ns * (1.0f / std::sqrt(l2))) : ng;
   }
   if (ng.dot(ns) < 0.0f) ng = -ng;
   return true;
@@ -171,7 +192,7 @@ inline bool surface_normals(const GeomData& g, const Hit& h, Vec3& ng, Vec3& ns)
 // ignored: the direct light reaching a point under water or behind glass without the caustic noise); rough
 // dielectrics block it, as their own vertices sample the light. `crossed` tells whether an interface was crossed.
 // For a flat pane this equals the exact transmission (1 - F)^2 of the refracted path.
-inline Rgb shadow_transmittance(const Ctx& c, Vec3 o, const Vec3& d, float tmax, Media media, bool& crossed,
+inline Rgb shadow_transmittance(const Ctx& c, float eps, Vec3 o, const Vec3& d, float tmax, Media media, bool& crossed,
                                 Counters& k) {
   crossed = false;
   if (!c.transmit_shadows) {
@@ -207,9 +228,9 @@ inline Rgb shadow_transmittance(const Ctx& c, Vec3 o, const Vec3& d, float tmax,
       } else {
         media.remove(g.material);
       }
-      o = p + ng * (cos_o > 0.0f ? -c.eps : c.eps);
+      o = p + ng * (cos_o > 0.0f ? -eps : eps);
     } else {
-      o = p + d * c.eps;
+      o = p + d * eps;
     }
     tmax -= h.t;
     if (tmax <= 0.0f) return tr;
@@ -225,7 +246,7 @@ struct PathState {
   // MIS state of the last scattering vertex. full_weight: a delta lobe (camera paths through glass, or caustics
   // on), or a path that crossed a surface NEE's shadow rays cannot cross; emitters the path finds then count
   // fully. nee_covered: caustics off and a specular reflection after a non-delta vertex; emitters are left out.
-  bool full_weight = true, nee_covered = false, had_nondelta = false, camera_ray = true;
+  bool full_weight = true, nee_covered = false, had_nondelta = false, camera_ray = true;  // camera_ray: first hit given
   float prev_pdf = 0.0f;
   Vec3 prev_p;
   Media media;
@@ -241,7 +262,7 @@ constexpr int kMaxSplits = 4;
 
 // Updates a path after scattering at p into world direction wi_w with sample s.
 // Returns false when the path ends (media stack full, Russian roulette, zero throughput).
-bool continue_path(const Ctx& c, PathState& st, const BsdfSample& s, const Vec3& p, const Vec3& ng,
+bool continue_path(const Ctx& c, float eps, PathState& st, const BsdfSample& s, const Vec3& p, const Vec3& ng,
                    const Vec3& wo_w, const Vec3& wi_w, int material, bool entering, CounterRng& rng) {
   const bool crosses = (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f);
   st.beta *= s.weight;
@@ -267,25 +288,29 @@ bool continue_path(const Ctx& c, PathState& st, const BsdfSample& s, const Vec3&
     }
     if (s.transmitted) st.eta_scale *= s.etap * s.etap;
   }
-  st.o = p + ng * (wi_w.dot(ng) > 0.0f ? c.eps : -c.eps);
+  st.o = p + ng * (wi_w.dot(ng) > 0.0f ? eps : -eps);
   st.d = wi_w;
   ++st.depth;
   if (st.depth > c.cfg.rr_depth) {
     const float survive = std::min(1.0f, (st.beta * st.eta_scale).maxCoeff());
     if (rng.next() >= survive) return false;
-    st.beta /= survive;
+    st.beta *= 1.0f / survive;
   }
   return st.beta.maxCoeff() > 0.0f && st.beta.allFinite();
 }
 
 // Radiance along one camera ray. `rng` is stream 0 of the (seed, pixel, sample) key; split branches draw from
 // their own streams of the same key.
-Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, CounterRng& rng0, std::uint64_t seed,
+Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, const Hit& first, CounterRng& rng0, std::uint64_t seed,
                std::uint64_t pixel, std::uint32_t sample, Counters& k) {
   const auto& mats = c.cfg.materials;
   const RTCScene scene = c.bvh.scene();
   Rgb L = Rgb::Zero();
-  PathState pending[kMaxSplits];
+  // Branches waiting their turn, constructed only when a path splits (most never do).
+  union Slot {
+    Slot() {}
+    PathState s;
+  } pending[kMaxSplits];
   int n_pending = 0, splits = 0;
   PathState st;
   st.o = o0;
@@ -296,7 +321,7 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, CounterRng& rng0, s
   for (;;) {
     // One branch, vertex by vertex; `break` ends the branch.
     for (;;) {
-      const Hit h = intersect(scene, st.o, st.d, st.camera_ray);
+      const Hit h = st.camera_ray ? first : intersect(scene, st.o, st.d, false);
       (st.camera_ray ? k.camera : k.extension) += 1;
       st.camera_ray = false;
       if (const int med = st.media.top(mats); med >= 0) st.beta *= transmittance(mats[med], h.found ? h.t : kInf);
@@ -357,14 +382,12 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, CounterRng& rng0, s
         if (wo_w.dot(ns) <= 0.0f) ns = ng;
       }
       if (st.depth >= c.cfg.max_depth) break;
-      Ctx cv = c;  // this vertex's offset
-      cv.eps = eps;
 
       Vec3 t, b;
       orthonormal_basis(ns, t, b);
       const Vec3 wo(wo_w.dot(t), wo_w.dot(b), wo_w.dot(ns));
       const Bsdf bsdf = Bsdf::make(m, m.albedo_at(p), eta, wo.z());
-      auto to_world = [&](const Vec3& w) { return (w.x() * t + w.y() * b + w.z() * ns).normalized(); };
+      auto to_world = [&](const Vec3& w) { return unit_near(w.x() * t + w.y() * b + w.z() * ns); };
 
       if (!bsdf.is_delta() && c.n_lights > 0) {
         const float us = rng.next(), u1 = rng.next(), u2 = rng.next();
@@ -383,7 +406,7 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, CounterRng& rng0, s
             const Vec3 so = p + ng * (above ? eps : -eps);
             const float tmax = std::isinf(ls.dist) ? kInf : ls.dist * (1.0f - 1e-4f) - eps;
             bool crossed = false;
-            const Rgb tr = shadow_transmittance(cv, so, ls.wi, tmax, shadow_media, crossed, k);
+            const Rgb tr = shadow_transmittance(c, eps, so, ls.wi, tmax, shadow_media, crossed, k);
             if (tr.maxCoeff() > 0.0f) {
               const float w = power_heuristic(ls.pdf, pdf_bsdf);
               L += st.beta * f * tr * ls.radiance * (w / ls.pdf);
@@ -395,12 +418,12 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, CounterRng& rng0, s
       BsdfSample refl, trans;
       if (m.transmissive() && bsdf.is_delta() && splits < kMaxSplits && n_pending < kMaxSplits &&
           bsdf.split(wo, refl, trans)) {
-        PathState branch = st;
+        PathState& branch = *new (&pending[n_pending].s) PathState(st);
         branch.stream = static_cast<std::uint32_t>(++splits);
         CounterRng branch_rng(seed, pixel, sample, branch.stream);
-        if (continue_path(cv, branch, refl, p, ng, wo_w, to_world(refl.wi), g.material, entering, branch_rng))
-          pending[n_pending++] = branch;
-        if (!continue_path(cv, st, trans, p, ng, wo_w, to_world(trans.wi), g.material, entering, rng)) break;
+        if (continue_path(c, eps, branch, refl, p, ng, wo_w, to_world(refl.wi), g.material, entering, branch_rng))
+          ++n_pending;
+        if (!continue_path(c, eps, st, trans, p, ng, wo_w, to_world(trans.wi), g.material, entering, rng)) break;
         continue;
       }
       const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
@@ -409,10 +432,10 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, CounterRng& rng0, s
       const Vec3 wi_w = to_world(s.wi);
       if (!m.transmissive() && (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f))
         break;  // a shading-normal lobe reaching under the geometric surface
-      if (!continue_path(cv, st, s, p, ng, wo_w, wi_w, g.material, entering, rng)) break;
+      if (!continue_path(c, eps, st, s, p, ng, wo_w, wi_w, g.material, entering, rng)) break;
     }
     if (n_pending == 0) break;
-    st = pending[--n_pending];
+    st = pending[--n_pending].s;
     rng = CounterRng(seed, pixel, sample, st.stream);
   }
   return L;
@@ -430,7 +453,7 @@ struct CameraFrame {
   Vec3 dir(float px, float py) const {
     const float a = (2.0f * px / static_cast<float>(width) - 1.0f) * sx;
     const float b = (1.0f - 2.0f * py / static_cast<float>(height)) * sy;
-    return (forward + a * right + b * up).normalized();
+    return unit(forward + a * right + b * up);
   }
 };
 
@@ -477,27 +500,65 @@ Image PathTracer::render(const RenderConfig& cfg, const FrameScene& scene, Trace
   const float inv_spp = 1.0f / static_cast<float>(cfg.spp);
   for_each_tile(img.width, img.height, [&](int x0, int y0, int x1, int y1) {
     Counters k;
+    Rgb sum[kTile * kTile];
+    for (Rgb& v : sum) v = Rgb::Zero();
+    // Sample by sample over the tile's packets; each pixel still sums its samples in order 0, 1, ...
+    for (int s = 0; s < cfg.spp; ++s)
+      for (int by = y0; by < y1; by += kPacketH)
+        for (int bx = x0; bx < x1; bx += kPacketW) {
+          alignas(32) int valid[kPacket];
+          RTCRayHit8 rh;
+          Vec3 dirs[kPacket];
+          for (int lane = 0; lane < kPacket; ++lane) {
+            const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
+            valid[lane] = x < x1 && y < y1 ? -1 : 0;
+            if (!valid[lane]) continue;
+            CounterRng rng(cfg.seed, static_cast<std::uint64_t>(y) * img.width + x, static_cast<std::uint32_t>(s));
+            const float jx = rng.next(), jy = rng.next();
+            const Vec3 d = dirs[lane] = cam.dir(static_cast<float>(x) + jx, static_cast<float>(y) + jy);
+            rh.ray.org_x[lane] = cam.position.x();
+            rh.ray.org_y[lane] = cam.position.y();
+            rh.ray.org_z[lane] = cam.position.z();
+            rh.ray.dir_x[lane] = d.x();
+            rh.ray.dir_y[lane] = d.y();
+            rh.ray.dir_z[lane] = d.z();
+            rh.ray.tnear[lane] = 0.0f;
+            rh.ray.tfar[lane] = kInf;
+            rh.ray.time[lane] = 0.0f;
+            rh.ray.mask[lane] = 0xffffffffu;
+            rh.ray.id[lane] = 0;
+            rh.ray.flags[lane] = 0;
+            rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+          }
+          RTCIntersectContext ictx;
+          rtcInitIntersectContext(&ictx);
+          ictx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+          rtcIntersect8(valid, bvh.scene(), &ictx, &rh);
+          for (int lane = 0; lane < kPacket; ++lane) {
+            if (!valid[lane]) continue;
+            const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
+            const std::uint64_t pixel = static_cast<std::uint64_t>(y) * img.width + x;
+            CounterRng rng(cfg.seed, pixel, static_cast<std::uint32_t>(s));
+            rng.skip(2);  // the pixel jitter drawn above
+            Rgb l = trace_path(c, cam.position, dirs[lane], packet_hit(rh, lane), rng, cfg.seed, pixel,
+                               static_cast<std::uint32_t>(s), k);
+            if (!l.allFinite()) {
+              ++k.dropped;
+              continue;
+            }
+            if (cfg.max_radiance > 0.0f) {
+              const float mx = l.maxCoeff();
+              if (mx > cfg.max_radiance) l *= cfg.max_radiance / mx;
+            }
+            sum[(y - y0) * kTile + (x - x0)] += l;
+          }
+        }
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        Rgb sum = Rgb::Zero();
-        const std::uint64_t pixel = static_cast<std::uint64_t>(y) * img.width + x;
-        for (int s = 0; s < cfg.spp; ++s) {
-          CounterRng rng(cfg.seed, pixel, static_cast<std::uint32_t>(s));
-          const float jx = rng.next(), jy = rng.next();
-          Rgb l = trace_path(c, cam.position, cam.dir(static_cast<float>(x) + jx, static_cast<float>(y) + jy), rng,
-                             cfg.seed, pixel, static_cast<std::uint32_t>(s), k);
-          if (!l.allFinite()) {
-            ++k.dropped;
-            continue;
-          }
-          if (cfg.max_radiance > 0.0f) {
-            const float mx = l.maxCoeff();
-            if (mx > cfg.max_radiance) l *= cfg.max_radiance / mx;
-          }
-          sum += l;
-        }
         float* px = img.at(x, y);
-        for (int ch = 0; ch < 3; ++ch) px[ch] = sum[ch] * inv_spp;
+        const Rgb& v = sum[(y - y0) * kTile + (x - x0)];
+        for (int ch = 0; ch < 3; ++ch) px[ch] = v[ch] * inv_spp;
       }
     n_camera += k.camera;
     n_ext += k.extension;

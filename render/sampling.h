@@ -13,6 +13,9 @@
 
 namespace mpsfx::render {
 
+constexpr float kPi = std::numbers::pi_v<float>;
+constexpr float kInvPi = std::numbers::inv_pi_v<float>;
+
 // SplitMix64's finaliser (Steele, Lea & Flood 2014): a bijective 64-bit mix with full avalanche.
 inline std::uint64_t mix64(std::uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -32,14 +35,12 @@ public:
     return static_cast<float>(h >> 40) * 0x1p-24f;
   }
   std::uint32_t count() const { return static_cast<std::uint32_t>(counter_); }
+  void skip(std::uint32_t n) { counter_ += n; }  // as if n numbers had been drawn
 
 private:
   std::uint64_t key_;
   std::uint64_t counter_ = 0;
 };
-
-constexpr float kPi = std::numbers::pi_v<float>;
-constexpr float kInvPi = std::numbers::inv_pi_v<float>;
 
 // Orthonormal basis around a unit vector (Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 2017).
 inline void orthonormal_basis(const Eigen::Vector3f& n, Eigen::Vector3f& t, Eigen::Vector3f& b) {
@@ -50,19 +51,55 @@ inline void orthonormal_basis(const Eigen::Vector3f& n, Eigen::Vector3f& t, Eige
   b = {c, sign + n.y() * n.y() * a, -n.y()};
 }
 
-// Shirley–Chiu concentric map of the unit square onto the unit disk (area preserving).
+// Unit vector along v with one division (Eigen's normalized() divides each component: three divisions, a tenth
+// of the path tracer's shading time before this); v = 0 stays 0.
+inline Eigen::Vector3f unit(const Eigen::Vector3f& v) {
+  const float n2 = v.squaredNorm();
+  return n2 > 0.0f ? Eigen::Vector3f(v * (1.0f / std::sqrt(n2))) : v;
+}
+
+// unit() for a vector already unit to a few rounding errors (a unit vector turned by an orthonormal basis): one
+// Newton step for 1/sqrt(|v|^2) from 1, exact to 3e-7 for | |v|^2 - 1 | < 1e-3, without a square root or a division.
+// Anything further from unit length takes unit().
+inline Eigen::Vector3f unit_near(const Eigen::Vector3f& v) {
+  const float n2 = v.squaredNorm();
+  if (!(std::abs(n2 - 1.0f) < 1e-3f)) return unit(v);
+  return v * (1.5f - 0.5f * n2);
+}
+
+// cos and sin of x for |x| <= pi/4: Taylor polynomials to x^10 and x^9, whose remainders there (1e-10, 2e-9) lie
+// below float resolution; no range reduction and no libm call.
+inline void sincos_quarter(float x, float& c, float& s) {
+  const float x2 = x * x;
+  s = x * (1.0f + x2 * (-1.0f / 6 + x2 * (1.0f / 120 + x2 * (-1.0f / 5040 + x2 * (1.0f / 362880)))));
+  c = 1.0f + x2 * (-0.5f + x2 * (1.0f / 24 + x2 * (-1.0f / 720 + x2 * (1.0f / 40320 + x2 * (-1.0f / 3628800)))));
+}
+
+// cos and sin of 2 pi u for u in [0, 1]: the nearest quarter turn, then the polynomials on the rest.
+inline void sincos_turn(float u, float& c, float& s) {
+  const int q = static_cast<int>(4.0f * u + 0.5f);  // 0..4
+  float cq, sq;
+  sincos_quarter(2.0f * kPi * (u - 0.25f * static_cast<float>(q)), cq, sq);
+  switch (q & 3) {
+    case 0: c = cq, s = sq; break;
+    case 1: c = -sq, s = cq; break;
+    case 2: c = -cq, s = -sq; break;
+    default: c = sq, s = -cq; break;
+  }
+}
+
+// Shirley–Chiu concentric map of the unit square onto the unit disk (area preserving). Both wedges reduce to an
+// angle within pi/4 of an axis: phi = (pi/4) (b/a) about +x (or -x), and pi/2 - (pi/4) (a/b) about +y (or -y).
 inline Eigen::Vector2f square_to_disk(float u1, float u2) {
   const float a = 2.0f * u1 - 1.0f, b = 2.0f * u2 - 1.0f;
   if (a == 0.0f && b == 0.0f) return {0.0f, 0.0f};
-  float r, phi;
+  float c, s;
   if (std::abs(a) > std::abs(b)) {
-    r = a;
-    phi = (kPi / 4.0f) * (b / a);
-  } else {
-    r = b;
-    phi = (kPi / 2.0f) - (kPi / 4.0f) * (a / b);
+    sincos_quarter((kPi / 4.0f) * (b / a), c, s);
+    return {a * c, a * s};
   }
-  return {r * std::cos(phi), r * std::sin(phi)};
+  sincos_quarter((kPi / 4.0f) * (a / b), c, s);  // cos(pi/2 - d) = sin d, sin(pi/2 - d) = cos d
+  return {b * s, b * c};
 }
 
 // Cosine-weighted direction about +z; pdf = cos(theta) / pi.
@@ -75,8 +112,9 @@ inline Eigen::Vector3f square_to_cosine_hemisphere(float u1, float u2) {
 inline Eigen::Vector3f square_to_sphere(float u1, float u2) {
   const float z = 1.0f - 2.0f * u1;
   const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
-  const float phi = 2.0f * kPi * u2;
-  return {r * std::cos(phi), r * std::sin(phi), z};
+  float c, sn;
+  sincos_turn(u2, c, sn);
+  return {r * c, r * sn, z};
 }
 
 // Veach's power heuristic with beta = 2.

@@ -155,6 +155,26 @@ TEST(PathTracer, AirLayerInsideWaterReflectsTotallyBeyondTheCriticalAngle) {
   EXPECT_LT(mean(img, 0, 0, 4, 4, 0), 0.06);
 }
 
+TEST(PathTracer, EveryPixelOfAFrameOfOddSizeIsTracedOncePerSample) {
+  // Camera rays go in packets of 4 x 2 pixels inside 16 x 16 tiles: a frame of 19 x 13 leaves partial packets and
+  // tiles on two edges. Each pixel is traced exactly spp times (the ray count) and none is left black (the sky
+  // is 1 everywhere, the sphere 0.5 of it).
+  const RenderConfig cfg = config(R"({"spp": 3, "camera": {"position": [0, 0, 3], "target": [0, 0, 0],
+      "fov": 20, "size": [19, 13]}, "floor": {"enabled": false},
+      "lights": [{"type": "sky", "zenith": [1, 1, 1], "horizon": [1, 1, 1], "ground": [1, 1, 1]}],
+      "materials": {"ball": {"preset": "diffuse", "color": [0.5, 0.5, 0.5]}}})",
+                                  {{"ball", "elastic"}});
+  FrameScene fs;
+  add_mesh(fs, cfg, "ball", make_sphere({0, 0, 0}, 0.5f, 48, 96));
+  PathTracer pt;
+  TraceStats st;
+  const Image img = pt.render(cfg, fs, &st);
+  EXPECT_EQ(st.camera_rays, 19u * 13u * 3u);
+  for (int y = 0; y < 13; ++y)
+    for (int x = 0; x < 19; ++x) ASSERT_GT(img.at(x, y)[1], 0.1f) << x << ", " << y;
+  EXPECT_FLOAT_EQ(img.at(18, 12)[0], 1.0f);  // the last pixel: sky
+}
+
 TEST(PathTracer, ImageIsBitIdenticalForOneAndTwoThreads) {
   const RenderConfig cfg = config(R"({"spp": 4, "camera": {"position": [0, 0.6, 2], "target": [0, 0.2, 0],
       "size": [48, 32]}})",

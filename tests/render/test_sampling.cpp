@@ -2,7 +2,9 @@
 // a pure function of its key; warps have the densities the path tracer assumes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "render/sampling.h"
 
@@ -85,6 +87,53 @@ TEST(Warps, UniformSphereIsCentredAndIsotropic) {
   second /= n;
   EXPECT_LT(mean.norm(), 0.01);
   EXPECT_LT((second - Eigen::Matrix3d::Identity() / 3.0).norm(), 0.01);  // E[d d^T] = I / 3
+}
+
+TEST(Warps, PolynomialSinCosMatchLibmOverTheTurn) {
+  // sincos_turn replaces libm in the warps: within 2 float ulps of 1 of the double-precision values, both ends of
+  // each quarter included.
+  double worst = 0.0;
+  for (int i = 0; i <= 80000; ++i) {
+    const float u = static_cast<float>(i) / 80000.0f;
+    float c, s;
+    sincos_turn(u, c, s);
+    const double a = 2.0 * M_PI * static_cast<double>(u);
+    worst = std::max({worst, std::abs(c - std::cos(a)), std::abs(s - std::sin(a))});
+  }
+  EXPECT_LT(worst, 2.5e-7);
+}
+
+TEST(Warps, ConcentricDiskIsUniform) {
+  // Area preserving: the radius squared is uniform (mean 1/2, each ring of equal area gets its share), the angle
+  // too, and no point leaves the disk.
+  CounterRng r(3, 3, 3);
+  const int n = 200000, rings = 10, sectors = 8;
+  std::vector<int> ring(rings, 0), sector(sectors, 0);
+  double r2_sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2f d = square_to_disk(r.next(), r.next());
+    const double r2 = d.squaredNorm();
+    ASSERT_LE(r2, 1.0 + 1e-6);
+    r2_sum += r2;
+    ++ring[std::min(rings - 1, static_cast<int>(r2 * rings))];
+    ++sector[std::min(sectors - 1, static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2 * M_PI) * sectors))];
+  }
+  EXPECT_NEAR(r2_sum / n, 0.5, 0.003);
+  for (int k : ring) EXPECT_NEAR(k, n / rings, 5 * std::sqrt(n / rings));
+  for (int k : sector) EXPECT_NEAR(k, n / sectors, 5 * std::sqrt(n / sectors));
+}
+
+TEST(Warps, UnitVectorsWithAndWithoutTheNewtonStep) {
+  CounterRng r(4, 4, 4);
+  for (int i = 0; i < 1000; ++i) {
+    const Eigen::Vector3f d = square_to_sphere(r.next(), r.next());
+    const Eigen::Vector3f near = unit_near(d * (1.0f + 2e-4f * (r.next() - 0.5f)));  // a few hundred ulps off
+    EXPECT_NEAR(near.norm(), 1.0f, 3e-7f);
+    EXPECT_NEAR(near.dot(d), 1.0f, 3e-7f);
+    const Eigen::Vector3f far = unit_near(3.0f * d);  // far from unit length: the exact path
+    EXPECT_NEAR(far.norm(), 1.0f, 2e-7f);
+  }
+  EXPECT_EQ(unit(Eigen::Vector3f::Zero()), Eigen::Vector3f::Zero());
 }
 
 TEST(Warps, OrthonormalBasisForAnyNormal) {
