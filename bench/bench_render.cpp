@@ -4,9 +4,9 @@
 //                          reference rate of this BVH on this machine.
 //   BM_PathTraced/<mat>    the full path tracer (NEE + MIS, sky and area light, floor), rays of every kind per second
 //                          of tracing (BVH build excluded; it is reported apart).
-//   BM_PathTracedVsRaw/<mat>  both in one iteration on one BVH-building renderer: the ratio the issue's target
-//                          (>= 0.6) is about, as the counter "ratio" (wall clock) and "ratio_cpu" (process CPU
-//                          time, BVH build subtracted: steadier when other work shares the cores).
+//   BM_PathTracedVsRaw/<mat>  both in one iteration on one BVH-building renderer, the render bracketed by raw
+//                          passes of about its length: the ratio the issue's target (>= 0.6) is about, as the
+//                          counter "ratio" (wall clock) and "ratio_cpu" (process CPU time, BVH build subtracted).
 //   BM_GlFrame/<mat>/<msaa>  the OSMesa preview: frames per second drawn and read back (mesh uploaded once).
 //   BM_GlPlainDraw         the reference for it: one VBO drawn with a one-line shader into OSMesa's own buffer
 //                          and read back, same mesh, size and camera (what "the plain draw" of the issue means).
@@ -16,7 +16,9 @@
 // Run: build/bench/bench_render --benchmark_counters_tabular=true   (LP_NUM_THREADS sets llvmpipe's threads)
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 
 #define GL_GLEXT_PROTOTYPES 1
@@ -89,7 +91,7 @@ void BM_PathTraced(benchmark::State& state) {
   const RenderConfig cfg = bench_config(kMaterials[state.range(0)], 1, 1);
   const FrameScene fs = bench_scene(cfg);
   PathTracer pt;
-  std::uint64_t rays = 0;
+  std::uint64_t rays = 0, extension = 0, shadow = 0;
   double build = 0.0;
   int n = 0;
   for (auto _ : state) {
@@ -97,9 +99,13 @@ void BM_PathTraced(benchmark::State& state) {
     benchmark::DoNotOptimize(pt.render(cfg, fs, &s));
     state.SetIterationTime(s.trace_seconds);
     rays += s.rays();
+    extension += s.extension_rays;
+    shadow += s.shadow_rays;
     build += s.build_seconds;
     ++n;
   }
+  state.counters["extension/pixel"] = static_cast<double>(extension) / n / (1280.0 * 720.0);
+  state.counters["shadow/pixel"] = static_cast<double>(shadow) / n / (1280.0 * 720.0);
   state.SetLabel(kMaterials[state.range(0)]);
   state.counters["rays/s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
   state.counters["rays/pixel"] = static_cast<double>(rays) / n / (1280.0 * 720.0);
@@ -112,25 +118,31 @@ void BM_PathTracedVsRaw(benchmark::State& state) {
   const FrameScene fs = bench_scene(cfg);
   PathTracer pt;
   double raw_rays = 0, raw_s = 0, raw_cpu = 0, pt_rays = 0, pt_s = 0, pt_cpu = 0;
+  int passes = 2;  // raw passes on each side of the render, grown until they take about as long as it does
   for (auto _ : state) {
-    // Each BVH build happens before its timer starts (inside the call, excluded from trace_seconds); the CPU
-    // clock brackets the whole call, so it includes the build: subtract the build's CPU time estimate by timing a
-    // build-only pass (raw with zero passes).
+    // The render is bracketed by two raw measurements of similar length, so a drift of the machine's speed during
+    // the iteration (other work on the host) cancels to first order instead of landing on one side of the ratio.
+    // Each BVH build happens before its timer starts (inside the call, excluded from trace_seconds); the CPU clock
+    // brackets whole calls, so the build's CPU time is estimated by a build-only call (zero passes) and subtracted.
     const double c0 = process_cpu_seconds();
     const TraceStats b = pt.raw_primary_rays(cfg, fs, 0);
     const double c1 = process_cpu_seconds();
-    const TraceStats r = pt.raw_primary_rays(cfg, fs, 2);
+    const TraceStats r1 = pt.raw_primary_rays(cfg, fs, passes);
     const double c2 = process_cpu_seconds();
     TraceStats s;
     benchmark::DoNotOptimize(pt.render(cfg, fs, &s));
     const double c3 = process_cpu_seconds();
+    const TraceStats r2 = pt.raw_primary_rays(cfg, fs, passes);
+    const double c4 = process_cpu_seconds();
     const double build_cpu = c1 - c0;
-    raw_rays += static_cast<double>(r.camera_rays);
-    raw_s += r.trace_seconds;
-    raw_cpu += (c2 - c1) - build_cpu;
+    raw_rays += static_cast<double>(r1.camera_rays + r2.camera_rays);
+    raw_s += r1.trace_seconds + r2.trace_seconds;
+    raw_cpu += (c2 - c1) + (c4 - c3) - 2.0 * build_cpu;
     pt_rays += static_cast<double>(s.rays());
     pt_s += s.trace_seconds;
     pt_cpu += (c3 - c2) - build_cpu;
+    const double per_pass = (r1.trace_seconds + r2.trace_seconds) / (2.0 * passes);
+    passes = std::clamp(static_cast<int>(std::lround(0.5 * s.trace_seconds / per_pass)), 2, 64);
     benchmark::DoNotOptimize(b);
   }
   state.SetLabel(kMaterials[state.range(0)]);

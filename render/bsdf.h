@@ -239,15 +239,19 @@ public:
     return Rgb::Zero();
   }
 
+  // Smooth lobes need no tangent frame: split() and sample_delta() take wo with the normal n in any frame (the path
+  // tracer passes world coordinates and saves the basis) and return directions in that frame; the local-frame
+  // versions pass +z.
+
   // Both lobes of a smooth dielectric, with weights F and (1 - F) / eta'^2 (no choice made). False under total
   // internal reflection and for any other BSDF.
-  bool split(const Eigen::Vector3f& wo, BsdfSample& refl, BsdfSample& trans) const {
+  bool split(const Eigen::Vector3f& wo, const Eigen::Vector3f& n, BsdfSample& refl, BsdfSample& trans) const {
     if (type_ != MaterialType::Dielectric || !is_delta()) return false;
-    const float r = fresnel_dielectric(wo.z(), eta_);
+    const float r = fresnel_dielectric(wo.dot(n), eta_);
     if (!(r < 1.0f)) return false;
     float etap;
-    if (!refract(wo, Eigen::Vector3f::UnitZ(), eta_, etap, trans.wi)) return false;
-    refl.wi = {-wo.x(), -wo.y(), wo.z()};
+    if (!refract(wo, n, eta_, etap, trans.wi)) return false;
+    refl.wi = reflect(wo, n);
     refl.weight = Rgb::Constant(r);
     refl.pdf = 1.0f;
     refl.delta = true;
@@ -256,6 +260,22 @@ public:
     trans.delta = true;
     trans.transmitted = true;
     trans.etap = etap;
+    return true;
+  }
+  bool split(const Eigen::Vector3f& wo, BsdfSample& refl, BsdfSample& trans) const {
+    return split(wo, Eigen::Vector3f::UnitZ(), refl, trans);
+  }
+
+  // A mirror's reflection, or one lobe of a smooth dielectric chosen by uc. False for other BSDFs.
+  bool sample_delta(const Eigen::Vector3f& wo, const Eigen::Vector3f& n, float uc, BsdfSample& s) const {
+    if (!is_delta()) return false;
+    if (type_ == MaterialType::Dielectric) return smooth_dielectric_sample(wo, n, uc, s);
+    const float c = wo.dot(n);
+    if (c <= 0) return false;
+    s.wi = reflect(wo, n);
+    s.pdf = 1.0f;
+    s.delta = true;
+    s.weight = fresnel_conductor(c, cond_eta_, cond_k_);
     return true;
   }
 
@@ -284,14 +304,8 @@ public:
         return true;
       }
       case MaterialType::Conductor: {
+        if (is_delta()) return sample_delta(wo, Eigen::Vector3f::UnitZ(), uc, s);
         if (wo.z() <= 0) return false;
-        if (is_delta()) {
-          s.wi = {-wo.x(), -wo.y(), wo.z()};
-          s.pdf = 1.0f;
-          s.delta = true;
-          s.weight = fresnel_conductor(wo.z(), cond_eta_, cond_k_);
-          return true;
-        }
         const Eigen::Vector3f wm = ggx::sample_visible(wo, alpha_, u1, u2);
         s.wi = reflect(wo, wm);
         if (s.wi.z() <= 0) return false;
@@ -300,7 +314,7 @@ public:
         s.weight = fv * (s.wi.z() / s.pdf);
         return true;
       }
-      case MaterialType::Dielectric: return is_delta() ? smooth_dielectric_sample(wo, uc, s)
+      case MaterialType::Dielectric: return is_delta() ? smooth_dielectric_sample(wo, Eigen::Vector3f::UnitZ(), uc, s)
                                                        : rough_dielectric_sample(wo, uc, u1, u2, s);
     }
     return false;
@@ -355,18 +369,18 @@ private:
     return spec + k * albedo_;
   }
 
-  bool smooth_dielectric_sample(const Eigen::Vector3f& wo, float uc, BsdfSample& s) const {
-    const float r = fresnel_dielectric(wo.z(), eta_);
+  bool smooth_dielectric_sample(const Eigen::Vector3f& wo, const Eigen::Vector3f& n, float uc, BsdfSample& s) const {
+    const float r = fresnel_dielectric(wo.dot(n), eta_);
     const float pr = reflect_probability(r);
     s.delta = true;
     if (uc < pr) {
-      s.wi = {-wo.x(), -wo.y(), wo.z()};
+      s.wi = reflect(wo, n);
       s.pdf = pr;
       s.weight = Rgb::Constant(r / pr);
       return true;
     }
     float etap;
-    if (!refract(wo, Eigen::Vector3f::UnitZ(), eta_, etap, s.wi)) return false;  // r = 1 there; unreachable
+    if (!refract(wo, n, eta_, etap, s.wi)) return false;  // r = 1 there; unreachable
     s.pdf = 1.0f - pr;
     s.transmitted = true;
     s.etap = etap;

@@ -134,7 +134,8 @@ inline bool occluded(RTCScene scene, const Vec3& o, const Vec3& d, float tmax) {
 inline Rgb transmittance(const Material& m, float t) {
   // The three channels through one 4-wide exp (Eigen's, plain arithmetic: the same bits on every x86-64).
   const Eigen::Array4f a(m.absorption[0], m.absorption[1], m.absorption[2], 0.0f);
-  const Eigen::Array4f tr = (a > 0.0f).select((-a * t).exp(), Eigen::Array4f::Ones());
+  const Eigen::Array4f e = (-a * t).exp();  // evaluated first: Eigen's select() works coefficient-wise
+  const Eigen::Array4f tr = (a > 0.0f).select(e, Eigen::Array4f::Ones());
   return {tr[0], tr[1], tr[2]};
 }
 
@@ -383,13 +384,37 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, const Hit& first, C
       }
       if (st.depth >= c.cfg.max_depth) break;
 
+      const Bsdf bsdf = Bsdf::make(m, m.albedo_at(p), eta, wo_w.dot(ns));
+      // Follows the path into world direction wi_w; false ends the branch.
+      auto follow = [&](PathState& path, const BsdfSample& s, const Vec3& wi_w, CounterRng& r) {
+        if (!m.transmissive() && (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f))
+          return false;  // a shading-normal lobe reaching under the geometric surface
+        return continue_path(c, eps, path, s, p, ng, wo_w, wi_w, g.material, entering, r);
+      };
+
+      if (bsdf.is_delta()) {
+        // Mirrors and smooth interfaces: directions reflected and refracted about ns in world coordinates (no
+        // tangent frame), and no light sampling.
+        BsdfSample refl, trans;
+        if (m.transmissive() && splits < kMaxSplits && n_pending < kMaxSplits && bsdf.split(wo_w, ns, refl, trans)) {
+          PathState& branch = *new (&pending[n_pending].s) PathState(st);
+          branch.stream = static_cast<std::uint32_t>(++splits);
+          CounterRng branch_rng(seed, pixel, sample, branch.stream);
+          if (follow(branch, refl, unit_near(refl.wi), branch_rng)) ++n_pending;
+          if (!follow(st, trans, unit_near(trans.wi), rng)) break;
+          continue;
+        }
+        const float uc = rng.next();
+        rng.skip(2);  // the two a glossy lobe draws for its direction: vertices consume the stream alike
+        BsdfSample s;
+        if (!bsdf.sample_delta(wo_w, ns, uc, s) || !follow(st, s, unit_near(s.wi), rng)) break;
+        continue;
+      }
+
       Vec3 t, b;
       orthonormal_basis(ns, t, b);
       const Vec3 wo(wo_w.dot(t), wo_w.dot(b), wo_w.dot(ns));
-      const Bsdf bsdf = Bsdf::make(m, m.albedo_at(p), eta, wo.z());
-      auto to_world = [&](const Vec3& w) { return unit_near(w.x() * t + w.y() * b + w.z() * ns); };
-
-      if (!bsdf.is_delta() && c.n_lights > 0) {
+      if (c.n_lights > 0) {
         const float us = rng.next(), u1 = rng.next(), u2 = rng.next();
         LightSample ls;
         if (sample_light(c, p, us, u1, u2, ls)) {
@@ -414,25 +439,10 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, const Hit& first, C
           }
         }
       }
-
-      BsdfSample refl, trans;
-      if (m.transmissive() && bsdf.is_delta() && splits < kMaxSplits && n_pending < kMaxSplits &&
-          bsdf.split(wo, refl, trans)) {
-        PathState& branch = *new (&pending[n_pending].s) PathState(st);
-        branch.stream = static_cast<std::uint32_t>(++splits);
-        CounterRng branch_rng(seed, pixel, sample, branch.stream);
-        if (continue_path(c, eps, branch, refl, p, ng, wo_w, to_world(refl.wi), g.material, entering, branch_rng))
-          ++n_pending;
-        if (!continue_path(c, eps, st, trans, p, ng, wo_w, to_world(trans.wi), g.material, entering, rng)) break;
-        continue;
-      }
       const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
       BsdfSample s;
-      if (!bsdf.sample(wo, uc, u1, u2, s)) break;
-      const Vec3 wi_w = to_world(s.wi);
-      if (!m.transmissive() && (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f))
-        break;  // a shading-normal lobe reaching under the geometric surface
-      if (!continue_path(c, eps, st, s, p, ng, wo_w, wi_w, g.material, entering, rng)) break;
+      if (!bsdf.sample(wo, uc, u1, u2, s) || !follow(st, s, unit_near(s.wi.x() * t + s.wi.y() * b + s.wi.z() * ns), rng))
+        break;
     }
     if (n_pending == 0) break;
     st = pending[--n_pending].s;
