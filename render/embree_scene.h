@@ -35,7 +35,8 @@ struct PackedNormal {
   std::int16_t c[3];
   static PackedNormal pack(const Eigen::Vector3f& n) {
     PackedNormal p;
-    for (int i = 0; i < 3; ++i) p.c[i] = static_cast<std::int16_t>(std::lrint(std::clamp(n[i], -1.0f, 1.0f) * 32767.0f));
+    for (int i = 0; i < 3; ++i)
+      p.c[i] = static_cast<std::int16_t>(std::lrint(std::clamp(n[i], -1.0f, 1.0f) * 32767.0f));
     return p;
   }
   Eigen::Vector3f unpack() const {

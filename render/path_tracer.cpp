@@ -441,8 +441,8 @@ Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, const Hit& first, C
       }
       const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
       BsdfSample s;
-      if (!bsdf.sample(wo, uc, u1, u2, s) || !follow(st, s, unit_near(s.wi.x() * t + s.wi.y() * b + s.wi.z() * ns), rng))
-        break;
+      if (!bsdf.sample(wo, uc, u1, u2, s)) break;
+      if (!follow(st, s, unit_near(s.wi.x() * t + s.wi.y() * b + s.wi.z() * ns), rng)) break;
     }
     if (n_pending == 0) break;
     st = pending[--n_pending].s;
