@@ -8,6 +8,7 @@
 #include <cstring>
 #include <numbers>
 
+#include <fmt/format.h>
 #include <tbb/global_control.h>
 
 #include "fixtures.h"
@@ -32,21 +33,28 @@ double polygon_irradiance(const std::vector<Eigen::Vector3d>& corners, const Eig
   return 0.5 * L * std::abs(s);
 }
 
+// The white furnace: a Lambertian ball of radius 0.5 and albedo `color` under a uniform sky of radiance 1, seen
+// from 3 m with a 20 degree field of view, no floor.
+Image render_furnace(int spp, int width, int height, const std::string& color, TraceStats& st) {
+  const RenderConfig cfg = config(fmt::format(R"({{"spp": {}, "camera": {{"position": [0, 0, 3], "target": [0, 0, 0],
+      "fov": 20, "size": [{}, {}]}}, "floor": {{"enabled": false}},
+      "lights": [{{"type": "sky", "zenith": [1, 1, 1], "horizon": [1, 1, 1], "ground": [1, 1, 1]}}],
+      "materials": {{"ball": {{"preset": "diffuse", "color": {}}}}}}})",
+                                              spp, width, height, color),
+                                  {{"ball", "elastic"}});
+  FrameScene fs;
+  add_mesh(fs, cfg, "ball", make_sphere({0, 0, 0}, 0.5f, 48, 96));
+  PathTracer pt;
+  return pt.render(cfg, fs, &st);
+}
+
 }  // namespace
 
 TEST(PathTracer, DiffuseSphereInUniformLightReflectsItsAlbedo) {
   // White furnace: a convex Lambertian object under uniform radiance L has radiance albedo * L everywhere. NEE of
   // the sky and BSDF sampling share the work through MIS; their weights must sum to one.
-  const RenderConfig cfg = config(R"({"spp": 256, "camera": {"position": [0, 0, 3], "target": [0, 0, 0],
-      "fov": 20, "size": [16, 16]}, "floor": {"enabled": false},
-      "lights": [{"type": "sky", "zenith": [1, 1, 1], "horizon": [1, 1, 1], "ground": [1, 1, 1]}],
-      "materials": {"ball": {"preset": "diffuse", "color": [0.5, 0.25, 0.75]}}})",
-                                  {{"ball", "elastic"}});
-  FrameScene fs;
-  add_mesh(fs, cfg, "ball", make_sphere({0, 0, 0}, 0.5f, 48, 96));
-  PathTracer pt;
   TraceStats st;
-  const Image img = pt.render(cfg, fs, &st);
+  const Image img = render_furnace(256, 16, 16, "[0.5, 0.25, 0.75]", st);
   EXPECT_EQ(st.camera_rays, 16u * 16u * 256u);
   EXPECT_NEAR(mean(img, 6, 6, 10, 10, 0), 0.5, 0.01);
   EXPECT_NEAR(mean(img, 6, 6, 10, 10, 1), 0.25, 0.005);
@@ -159,16 +167,8 @@ TEST(PathTracer, EveryPixelOfAFrameOfOddSizeIsTracedOncePerSample) {
   // Camera rays go in packets of 4 x 2 pixels inside 16 x 16 tiles: a frame of 19 x 13 leaves partial packets and
   // tiles on two edges. Each pixel is traced exactly spp times (the ray count) and none is left black (the sky
   // is 1 everywhere, the sphere 0.5 of it).
-  const RenderConfig cfg = config(R"({"spp": 3, "camera": {"position": [0, 0, 3], "target": [0, 0, 0],
-      "fov": 20, "size": [19, 13]}, "floor": {"enabled": false},
-      "lights": [{"type": "sky", "zenith": [1, 1, 1], "horizon": [1, 1, 1], "ground": [1, 1, 1]}],
-      "materials": {"ball": {"preset": "diffuse", "color": [0.5, 0.5, 0.5]}}})",
-                                  {{"ball", "elastic"}});
-  FrameScene fs;
-  add_mesh(fs, cfg, "ball", make_sphere({0, 0, 0}, 0.5f, 48, 96));
-  PathTracer pt;
   TraceStats st;
-  const Image img = pt.render(cfg, fs, &st);
+  const Image img = render_furnace(3, 19, 13, "[0.5, 0.5, 0.5]", st);
   EXPECT_EQ(st.camera_rays, 19u * 13u * 3u);
   for (int y = 0; y < 13; ++y)
     for (int x = 0; x < 19; ++x) ASSERT_GT(img.at(x, y)[1], 0.1f) << x << ", " << y;
