@@ -22,7 +22,8 @@ void add_simulate(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand("simulate", "run the MPS simulation of a scene and write its particle cache");
   cmd->add_option("scene", o->scene, "scene file (JSON, see scenes/SCHEMA.md)")->required();
   cmd->add_option("-o,--out", o->out, "output directory (default out/<scene name>)");
-  cmd->add_option("--until", o->until, "stop at this simulated time, s (default: the scene's end time)")
+  cmd->add_option("--until", o->until,
+                  "stop at this simulated time, s (default: the scene's end time); between two frames, at the next")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("-q,--quiet", o->quiet, "no progress output");
   add_threads_option(*cmd, o->threads);
@@ -41,6 +42,7 @@ void add_simulate(CLI::App& app, int& exit_code) {
       throw;
     }
     plot_bubble_metrics(opt.out_dir);
+    if (!r.note.empty()) std::fprintf(stderr, "note: %s\n", r.note.c_str());
     const auto& s = r.stats;
     std::printf("simulated %s: %zu fluid + %zu wall particles, %.4g s in %ld steps, %d frames -> %s\n",
                 scene.name.c_str(), r.fluid_particles, r.wall_particles, s.sim_time, s.steps, r.frames_written,

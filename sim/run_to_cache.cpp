@@ -1,3 +1,4 @@
+#include <chrono>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -35,8 +36,23 @@ RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
 
   RunResult res;
   for (auto t : sim.solver().particles().type) (t == ParticleType::Fluid ? res.fluid_particles : res.wall_particles)++;
-  const double end = opt.until >= 0 ? std::min(opt.until, scene.end_time) : scene.end_time;
-  const int nframes = static_cast<int>(std::floor(end * scene.fps + 1e-9)) + 1;
+  // Frames lie on the scene's frame grid. --until between two frames runs on to the next one (never stops short
+  // of the time asked for), and past the scene's end stops at its last frame; either way the result says so.
+  const int last_scene_frame = static_cast<int>(std::floor(scene.end_time * scene.fps + 1e-9));
+  int last_frame = last_scene_frame;
+  if (opt.until >= 0) {
+    last_frame = std::min(last_scene_frame, static_cast<int>(std::ceil(opt.until * scene.fps - 1e-9)));
+    const double t_last = last_frame / scene.fps;
+    if (std::abs(t_last - opt.until) > 1e-9 * std::max(1.0, opt.until))
+      res.note = opt.until > t_last
+                     ? fmt::format("--until {:g} s is past the scene's end: stopped at its last frame, {:g} s",
+                                   opt.until, t_last)
+                     : fmt::format("--until {:g} s lies between frames ({:g} per s): simulated on to the next "
+                                   "frame, {:g} s",
+                                   opt.until, scene.fps, t_last);
+  }
+  const double end = last_frame / scene.fps;
+  const int nframes = last_frame + 1;
   Progress prog(fmt::format("simulate {}", scene.name), end, opt.progress);
 
   ParticleFrame frame;
@@ -72,9 +88,12 @@ RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
     ++res.frames_written;
   };
 
+  const auto stepping_start = std::chrono::steady_clock::now();
   sim.on_step = [&](const mps::StepStats& st) {
-    prog.update(sim.time(), fmt::format("t={:.4f}s step {} dt={:.2e} it={}", sim.time(), sim.solver().steps(),
-                                        st.dt, st.solve.iterations));
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - stepping_start).count();
+    prog.update(sim.time(), fmt::format("t={:.4f}s step {} ({:.3g} steps/s) dt={:.2e} it={}", sim.time(),
+                                        sim.solver().steps(), wall > 0 ? sim.solver().steps() / wall : 0.0, st.dt,
+                                        st.solve.iterations));
   };
   write(0);
   try {

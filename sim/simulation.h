@@ -55,6 +55,7 @@ struct RunResult {
   int frames_written = 0;
   RunStats stats;
   std::size_t fluid_particles = 0, wall_particles = 0;
+  std::string note;  // how --until was met when it was not a frame time (empty otherwise)
 };
 
 // simulate: writes DIR/cache/frame_NNNN.vdb and DIR/cache/manifest.json (updated after every frame, so it

@@ -48,6 +48,32 @@ TEST_F(CliSimulate, WritesCacheAndManifest) {
   EXPECT_NE(r.out.find("particle-steps/s"), std::string::npos);
 }
 
+TEST_F(CliSimulate, UntilBetweenFramesRunsOnToTheNextFrameAndSaysSo) {
+  // Frames every 0.05 s: --until 0.07 ends with the frame at 0.1 (not 0.05, short of the time asked for); past the
+  // scene's end (0.2 s) it stops at the last frame. Both print a note; a time on the grid prints none.
+  const auto scene = write_scene(0);
+  auto r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "a").string() + " --until 0.07 -q", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  Manifest m = read_manifest(dir / "a");
+  ASSERT_EQ(m.frames.size(), 3u);
+  EXPECT_NEAR(m.frames.back().time, 0.1, 1e-12);
+  EXPECT_NE(r.err.find("--until 0.07 s lies between frames"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("0.1 s"), std::string::npos) << r.err;
+
+  r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "b").string() + " --until 0.05 -q", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  m = read_manifest(dir / "b");
+  ASSERT_EQ(m.frames.size(), 2u);
+  EXPECT_NEAR(m.frames.back().time, 0.05, 1e-12);
+  EXPECT_EQ(r.err.find("note:"), std::string::npos) << r.err;
+
+  r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "c").string() + " --until 9 -q", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  m = read_manifest(dir / "c");
+  EXPECT_NEAR(m.frames.back().time, 0.2, 1e-12);
+  EXPECT_NE(r.err.find("past the scene's end"), std::string::npos) << r.err;
+}
+
 TEST_F(CliSimulate, DivergenceKeepsLastGoodFrameAndExplains) {
   const auto scene = write_scene(0.02);  // 20x the Courant limit
   const auto r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "out").string(), dir);
