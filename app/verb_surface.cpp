@@ -50,7 +50,7 @@ void add_surface(CLI::App& app, int& exit_code) {
   cmd->add_option("DIR", opt->dir, "output directory of a simulation (holds cache/)")->required();
   cmd->add_option("--method", opt->method, "levelset (ParticlesToLevelSet + filters) or mc (Zhu-Bridson + Marching Cubes); default from the scene")
       ->check(CLI::IsMember({"levelset", "mc"}));
-  cmd->add_option("--voxel", opt->voxel, "voxel size as a fraction of l0; default from the scene (0.5)")
+  cmd->add_option("--voxel", opt->voxel, "voxel size as a fraction of l0; default from the scene (0.6)")
       ->check(CLI::Range(1e-6, 4.0));
   cmd->add_option("--frames", opt->frames, "frames A:B inclusive (A:, :B, A also work); default all");
   cmd->add_option("--max-memory", opt->max_memory_gb, "memory the grids may use, GB (default 75% of available)")

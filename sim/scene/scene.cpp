@@ -184,6 +184,15 @@ SceneSpec parse_scene(const Params& root) {
   for (int k = 0; k < D; ++k) vol *= (s.domain.max[k] - s.domain.min[k]) / s.l0;
   if (vol > 5e8) root.fail("l0", fmt::format("domain holds ~{:.3g} lattice sites; l0 is too small", vol));
   if (s.fluids.empty()) root.fail("fluid", "at least one fluid block is required");
+  // And the other way: a fluid block thinner than l0 would hold no particle (a typo of a few orders).
+  for (std::size_t b = 0; b < s.fluids.size(); ++b)
+    for (int k = 0; k < D; ++k) {
+      const double extent = s.fluids[b].box.max[k] - s.fluids[b].box.min[k];
+      if (extent < s.l0)
+        root.fail("l0", fmt::format("l0 = {:g} m exceeds fluid block {} ({}) along {}: {:g} m; it would hold no "
+                                    "particle",
+                                    s.l0, b, s.fluids[b].material, "xyz"[k], extent));
+    }
   return s;
 }
 

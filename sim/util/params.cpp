@@ -58,6 +58,12 @@ Params Params::load_file(const std::string& path) {
       if (text[i] == '\n') { ++line; col = 1; } else { ++col; }
     }
     throw InputError(path, fmt::format("line {}, column {}", line, col), "malformed JSON");
+  } catch (const json::exception& e) {
+    // Anything else the parser refuses (a number out of the double range, 1e999): its own words, without the
+    // "[json.exception...]" prefix.
+    std::string what = e.what();
+    if (const auto close = what.find("] "); close != std::string::npos) what = what.substr(close + 2);
+    throw InputError(path, "", "malformed JSON: " + what);
   }
   if (!j.is_object()) throw InputError(path, "/", "a scene file must hold one JSON object");
   return from_json(std::move(j), path);

@@ -58,3 +58,19 @@ TEST(Params, MalformedFileReportsLine) {
   }
   std::remove(path);
 }
+
+TEST(Params, NumberBeyondTheDoubleRangeNamesTheFile) {
+  // nlohmann's parser refuses 1e999 with an out_of_range error, not a parse_error: still the file and the reason.
+  const char* path = "params_overflow.json";
+  { FILE* f = std::fopen(path, "w"); std::fputs("{\n  \"l0\": 1e999\n}\n", f); std::fclose(f); }
+  try {
+    Params::load_file(path);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_NE(std::string(e.what()).find("malformed JSON"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1e999"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("[json.exception"), std::string::npos) << e.what();
+  }
+  std::remove(path);
+}

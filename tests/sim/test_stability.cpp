@@ -3,6 +3,8 @@
 // step must stay stable. Also: bad scene input is rejected with file, JSON path and reason.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "scene_fixtures.h"
 #include "sim/util/error.h"
 
@@ -63,6 +65,7 @@ TEST(SceneInput, ErrorsNameFileFieldAndReason) {
       {[](auto& j) { j["gravity"] = {0, -9.81, 0}; }, "/gravity", "expected 2 numbers"},
       {[](auto& j) { j["extra"] = 1; }, "/extra", "unknown key"},
       {[](auto& j) { j["l0"] = 1e-6; }, "/l0", "too small"},
+      {[](auto& j) { j["l0"] = 0.5; }, "/l0", "would hold no particle"},
   };
   for (const auto& c : cases) {
     auto j = base;
@@ -79,9 +82,14 @@ TEST(SceneInput, ErrorsNameFileFieldAndReason) {
 }
 
 TEST(SceneInput, RepositoryScenesParse) {
-  for (const char* f : {"scenes/dambreak_2d.json", "scenes/dambreak_2d_square.json", "scenes/dambreak_3d.json",
-                        "scenes/dambreak_3d_fine.json"})
-    EXPECT_NO_THROW(test::load_repo_scene(f)) << f;
+  // Every scene in scenes/ (a new validation rule must not reject one of ours).
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(MPSFX_SOURCE_DIR) + "/scenes")) {
+    if (e.path().extension() != ".json") continue;
+    EXPECT_NO_THROW(load_scene(e.path().string())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 9);
 }
 
 TEST(SceneInput, ParticleCountsOfTheDamBreakScenes) {
