@@ -74,6 +74,39 @@ TEST_F(CliSimulate, UntilBetweenFramesRunsOnToTheNextFrameAndSaysSo) {
   EXPECT_NE(r.err.find("past the scene's end"), std::string::npos) << r.err;
 }
 
+TEST_F(CliSimulate, OneAndTwoThreadsWriteTheSameParticles) {
+  // --threads changes the speed, never the result: every particle's id, position, velocity, pressure and number
+  // density in the last frame agree bit for bit (the .vdb files themselves differ in OpenVDB's random file id).
+  // The small 2D dam break, and the repository's 3D one (8000 particles, cg_aggregation) for its first frame.
+  const std::vector<std::pair<fs::path, std::string>> cases = {
+      {write_scene(0), "0.1"}, {fs::path(MPSFX_SOURCE_DIR) / "scenes" / "dambreak_3d.json", "0.04"}};
+  for (const auto& [scene, until] : cases) {
+    SCOPED_TRACE(scene.filename().string());
+    const fs::path out = dir / scene.stem();
+    for (const char* t : {"1", "2"}) {
+      const auto r = test::run_mpsfx("simulate " + scene.string() + " -o " + (out / t).string() + " --until " +
+                                         until + " -q --threads " + t,
+                                     dir);
+      ASSERT_EQ(r.status, 0) << r.err;
+    }
+    const Manifest m1 = read_manifest(out / "1"), m2 = read_manifest(out / "2");
+    ASSERT_EQ(m1.frames.size(), m2.frames.size());
+    EXPECT_EQ(m1.extra["steps"], m2.extra["steps"]);
+    const ParticleFrame a = read_frame(cache_dir(out / "1") / m1.frames.back().file);
+    const ParticleFrame b = read_frame(cache_dir(out / "2") / m2.frames.back().file);
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_GT(a.size(), 100u);
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.position, b.position);
+    EXPECT_EQ(a.velocity, b.velocity);
+    EXPECT_EQ(a.pressure, b.pressure);
+    EXPECT_EQ(a.number_density, b.number_density);
+    // And the flow has moved, so the comparison is not of the initial state.
+    const ParticleFrame f0 = read_frame(cache_dir(out / "1") / m1.frames.front().file);
+    EXPECT_NE(f0.position, a.position);
+  }
+}
+
 TEST_F(CliSimulate, DivergenceKeepsLastGoodFrameAndExplains) {
   const auto scene = write_scene(0.02);  // 20x the Courant limit
   const auto r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "out").string(), dir);
