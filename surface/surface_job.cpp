@@ -101,6 +101,17 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
     if (!(*opt.voxel > 0 && *opt.voxel <= 4)) throw InputError("--voxel", fmt::format("{}", *opt.voxel), "must be in (0, 4] (a fraction of l0)");
     settings.voxel = *opt.voxel;
   }
+  // The level-set rasterizer needs spheres of at least 1.5 voxels: say so here, naming the setting, rather than
+  // from inside the first frame.
+  if (settings.method == Method::LevelSet && settings.levelset.radius < 1.5 * settings.voxel) {
+    const std::string reason =
+        fmt::format("the level-set spheres (radius {:g} l0) would span {:.2f} voxels of {:g} l0; the rasterizer needs "
+                    ">= 1.5 (a voxel of at most {:.3g} l0, or a larger surface.levelset.radius)",
+                    settings.levelset.radius, settings.levelset.radius / settings.voxel, settings.voxel,
+                    settings.levelset.radius / 1.5);
+    if (opt.voxel) throw InputError("--voxel", fmt::format("{}", *opt.voxel), reason);
+    throw InputError(scene.file(), "/surface/voxel", reason);
+  }
 
   // Which materials are surfaced; solids from the scene.
   std::vector<std::size_t> surfaced;
