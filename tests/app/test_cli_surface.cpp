@@ -3,6 +3,10 @@
 // small for memory; a misspelt scene key).
 #include <gtest/gtest.h>
 
+#include <iterator>
+
+#include <map>
+
 #include <chrono>
 #include <fstream>
 #include <unistd.h>
@@ -166,6 +170,44 @@ TEST_F(CliSurface, BothMethodsWriteMeshesLevelSetsAndSolids) {
     for (double v : volumes) EXPECT_NEAR(v / volumes[0], 1.0, 0.005) << method;
     expect_no_temporaries();
   }
+}
+
+TEST_F(CliSurface, OneAndTwoThreadsWriteTheSameMeshes) {
+  // Frames run in parallel with 2 threads and one by one with 1: the PLY files come out byte for byte the same.
+  write_3d();
+  for (const std::string method : {"mc", "levelset"}) {
+    std::map<std::string, std::string> first;
+    for (const char* t : {"1", "2"}) {
+      const RunResult r = mpsfx("surface " + dir.string() + " --method " + method + " --threads " + t);
+      ASSERT_EQ(r.status, 0) << r.err;
+      for (const auto& e : fs::directory_iterator(dir / "mesh")) {
+        std::ifstream in(e.path(), std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        if (std::string(t) == "1") first[e.path().filename().string()] = bytes;
+        else EXPECT_EQ(first.at(e.path().filename().string()), bytes) << method << " " << e.path().filename();
+      }
+    }
+    EXPECT_GE(first.size(), 9u);  // water, air, tank x 3 frames
+  }
+}
+
+TEST_F(CliSurface, AdaptiveLevelSetMeshesStayClosedWithFewerVertices) {
+  // surface.levelset.adaptivity merges flat regions' polygons (volumeToMesh): fewer vertices, the same closed,
+  // manifold surface, about the same volume (measured at 0.5 on this 12 x 8 x 10 block: 3.1 % smaller, the merged
+  // polygons cut across its rounded edges, which are a large part of so small a block).
+  std::vector<std::size_t> vertices;
+  std::vector<double> volumes;
+  for (double adaptivity : {0.0, 0.5}) {
+    write_3d({{"levelset", {{"adaptivity", adaptivity}}}});
+    const RunResult r = mpsfx("surface " + dir.string() + " --method levelset --frames 2");
+    ASSERT_EQ(r.status, 0) << r.err;
+    const PlyFile water = read_ply(dir / "mesh" / "water_0002.ply");
+    EXPECT_TRUE(check_topology(water.mesh).closed_manifold()) << adaptivity;
+    vertices.push_back(water.mesh.positions.size());
+    volumes.push_back(enclosed_volume(water.mesh));
+  }
+  EXPECT_LT(vertices[1], 0.7 * vertices[0]);
+  EXPECT_NEAR(volumes[1] / volumes[0], 1.0, 0.04);
 }
 
 TEST_F(CliSurface, OutputsOfNamesTheSceneNoLongerHasAreRemoved) {
