@@ -128,7 +128,10 @@ void mark_fronts(std::vector<Row>& rows) {
 }
 
 void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& machine) {
-  // Per method: points (time per M particles, ball volume error %, flatness, alignment, label) and fronts.
+  // Per method: points (time per M particles, ball volume error %, flatness, alignment, label, dam-break drift %,
+  // then the label again where the point is on the volume front, the flatness front, or either) and fronts. Only
+  // front points are labelled: labels of all 30-odd settings overlap into an unreadable block; the CSV names
+  // every point.
   for (Method m : {Method::LevelSet, Method::MarchingCubes}) {
     const std::string tag = surface::method_name(m);
     std::string pts, fv, ff;
@@ -138,8 +141,11 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
     std::sort(sel.begin(), sel.end(), [](auto* a, auto* b) { return a->seconds < b->seconds; });
     for (const Row* r : sel) {
       const double t = r->seconds / (double(r->particles) / 1e6);
-      pts += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} \"{}\" {:.4f}\n", t, 100.0 * r->q.ball_volume_error, r->q.flatness,
-                         r->q.alignment_spread, r->c.label, std::isnan(r->drift) ? -1.0 : 100.0 * r->drift);
+      const auto label_if = [&](bool on) { return on ? r->c.label : std::string(); };
+      pts += fmt::format("{:.4f} {:.4f} {:.4f} {:.4f} \"{}\" {:.4f} \"{}\" \"{}\" \"{}\"\n", t,
+                         100.0 * r->q.ball_volume_error, r->q.flatness, r->q.alignment_spread, r->c.label,
+                         std::isnan(r->drift) ? -1.0 : 100.0 * r->drift, label_if(r->pareto_volume),
+                         label_if(r->pareto_flat), label_if(r->pareto_volume || r->pareto_flat));
       if (r->pareto_volume) fv += fmt::format("{:.4f} {:.4f}\n", t, 100.0 * r->q.ball_volume_error);
       if (r->pareto_flat) ff += fmt::format("{:.4f} {:.4f}\n", t, std::max(r->q.flatness, r->q.alignment_spread));
     }
@@ -150,32 +156,33 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1500,2000 font ',10' noenhanced\n"
       "set output 'surface_study.png'\n"
-      "set multiplot layout 3,1 title \"Surfaces: quality vs time to surface a 100k-particle column ({})\"\n"
+      "set multiplot layout 3,1 title \"Surfaces: quality vs time to surface a 100k-particle column{}; "
+      "labels on the fronts' points, all points named in surface_study.csv\"\n"
       "set logscale xy\nset grid\nset key top right\n"
       "set xlabel 'seconds per million particles (log)'\n"
       "set ylabel 'ball (12 l0) volume error [%] (log)'\n"
       "plot 'surface_study_levelset.dat' using 1:2 with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'levelset', \\\n"
-      "     '' using 1:2:5 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
+      "     '' using 1:2:7 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
       "     'surface_study_levelset_front_volume.dat' using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'levelset front', \\\n"
       "     'surface_study_mc.dat' using 1:2 with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc', \\\n"
-      "     '' using 1:2:5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
+      "     '' using 1:2:7 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
       "     'surface_study_mc_front_volume.dat' using 1:2 with lines lw 2 lc rgb '#d62728' title 'mc front'\n"
       "set ylabel 'flat top: range and alignment spread [l0] (log)'\n"
       "plot 'surface_study_levelset.dat' using 1:3 with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'levelset flatness', \\\n"
       "     '' using 1:4 with points pt 6 ps 1.5 lc rgb '#1f77b4' title 'levelset alignment spread', \\\n"
-      "     '' using 1:(($3>$4)?$3:$4):5 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
+      "     '' using 1:(($3>$4)?$3:$4):8 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
       "     'surface_study_levelset_front_flat.dat' using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'levelset front (max of both)', \\\n"
       "     'surface_study_mc.dat' using 1:3 with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc flatness', \\\n"
       "     '' using 1:4 with points pt 4 ps 1.5 lc rgb '#d62728' title 'mc alignment spread', \\\n"
-      "     '' using 1:(($3>$4)?$3:$4):5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
+      "     '' using 1:(($3>$4)?$3:$4):8 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle, \\\n"
       "     'surface_study_mc_front_flat.dat' using 1:2 with lines lw 2 lc rgb '#d62728' title 'mc front (max of both)'\n"
       "set ylabel '3D dam break: max |V/V0 - 1| over frames [%] (log)'\n"
       "plot 'surface_study_levelset.dat' using 1:($6>0?$6:1/0) with points pt 7 ps 1.3 lc rgb '#1f77b4' title 'levelset', \\\n"
-      "     '' using 1:($6>0?$6:1/0):5 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
+      "     '' using 1:($6>0?$6:1/0):9 with labels font ',7' offset 0,0.8 tc rgb '#1f77b4' notitle, \\\n"
       "     'surface_study_mc.dat' using 1:($6>0?$6:1/0) with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc', \\\n"
-      "     '' using 1:($6>0?$6:1/0):5 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle\n"
+      "     '' using 1:($6>0?$6:1/0):9 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle\n"
       "unset multiplot\n",
-      machine);
+      machine.empty() ? std::string() : " (" + machine + ")");
   draw_chart(out, "surface_study.gp", gp);
 }
 
