@@ -45,6 +45,41 @@ TEST(Stability, AdaptiveStepStaysStable) {
   EXPECT_LT(vmax, 2.0 * std::sqrt(2 * 9.81 * 0.2));  // bounded by the free-fall speed of the column
 }
 
+TEST(Stability, ClusterWithoutAFreeSurfaceIsPinnedOnceAndStaysAtRest) {
+  // Water inside a block of air, far from every wall, no gravity: gas is never a Dirichlet row and the water,
+  // surrounded by gas, never reads as a free surface, so with no compressibility term the pressure Poisson matrix
+  // would be singular (pressure defined up to a constant). pin_isolated_clusters() pins one particle of the
+  // cluster to p = 0: CHOLMOD factorises, and the fluid, with nothing driving it, stays at rest.
+  const auto j = nlohmann::json::parse(R"({
+    "name": "pinned_cluster", "dimension": 2, "l0": 0.01, "gravity": [0, 0],
+    "domain": {"min": [-0.45, -0.45], "max": [0.45, 0.45]}, "time": {"end": 0.05, "fps": 100},
+    "materials": {"water": {"density": 1000, "viscosity": 1e-3}, "air": {"density": 1.2, "viscosity": 1.8e-5}},
+    "fluid": [{"material": "air", "box": {"min": [-0.1, -0.1], "max": [0.1, 0.1]}},
+              {"material": "water", "sphere": {"center": [0, 0], "radius": 0.05}}],
+    "walls": [{"name": "tank", "shape": "tank", "min": [-0.4, -0.4], "max": [0.4, 0.4]}],
+    "solver": {"pressure_source": "mixed", "ppe_operator": "laplacian", "ppe_density": "pair_mean",
+               "compressibility": 0, "linear_solver": "cholmod"},
+    "bubble": {"gas": "air", "liquid": "water", "rupture": "none", "escape": false}
+  })");
+  Simulation<2> sim(test::scene_from(j));
+  const auto& p = sim.solver().particles();
+  for (int k = 1; k <= 5; ++k) {
+    ASSERT_NO_THROW(sim.advance_to(0.002 * k));
+    std::size_t dirichlet = 0, water = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      dirichlet += sim.solver().surface_flags()[i] != 0;
+      water += p.material[i] == 1;
+    }
+    EXPECT_EQ(dirichlet, 1u) << "t = " << 0.002 * k << ": one pinned row for the one cluster";
+    EXPECT_GT(water, 50u);
+  }
+  double vmax = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid) vmax = std::max(vmax, p.v[i].norm());
+  EXPECT_LT(vmax, 1e-3);  // m/s: nothing drives the flow
+}
+
 TEST(SceneInput, ErrorsNameFileFieldAndReason) {
   auto base = nlohmann::json::parse(R"({
     "dimension": 2, "l0": 0.01, "domain": {"min": [0, 0], "max": [1, 1]}, "time": {"end": 1},
