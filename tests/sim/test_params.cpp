@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <string>
+#include <utility>
+
 #include "sim/util/error.h"
 #include "sim/util/params.h"
 
@@ -47,30 +51,29 @@ TEST(Params, RangeTypeAndChoiceErrors) {
   }
 }
 
-TEST(Params, MalformedFileReportsLine) {
-  const char* path = "params_bad.json";
-  { FILE* f = std::fopen(path, "w"); std::fputs("{\n  \"a\": 1,\n  \"b\": ]\n}\n", f); std::fclose(f); }
+// Writes `text` to `path`, loads it, and returns the InputError it must raise (file and message).
+static std::pair<std::string, std::string> load_error(const char* path, const char* text) {
+  { FILE* f = std::fopen(path, "w"); std::fputs(text, f); std::fclose(f); }
+  std::pair<std::string, std::string> out{"", "(no error)"};
   try {
     Params::load_file(path);
-    FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
+    out = {e.file(), e.what()};
   }
   std::remove(path);
+  return out;
+}
+
+TEST(Params, MalformedFileReportsLine) {
+  const auto [file, what] = load_error("params_bad.json", "{\n  \"a\": 1,\n  \"b\": ]\n}\n");
+  EXPECT_NE(what.find("line 3"), std::string::npos) << what;
 }
 
 TEST(Params, NumberBeyondTheDoubleRangeNamesTheFile) {
   // nlohmann's parser refuses 1e999 with an out_of_range error, not a parse_error: still the file and the reason.
-  const char* path = "params_overflow.json";
-  { FILE* f = std::fopen(path, "w"); std::fputs("{\n  \"l0\": 1e999\n}\n", f); std::fclose(f); }
-  try {
-    Params::load_file(path);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), path);
-    EXPECT_NE(std::string(e.what()).find("malformed JSON"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("1e999"), std::string::npos) << e.what();
-    EXPECT_EQ(std::string(e.what()).find("[json.exception"), std::string::npos) << e.what();
-  }
-  std::remove(path);
+  const auto [file, what] = load_error("params_overflow.json", "{\n  \"l0\": 1e999\n}\n");
+  EXPECT_EQ(file, "params_overflow.json");
+  EXPECT_NE(what.find("malformed JSON"), std::string::npos) << what;
+  EXPECT_NE(what.find("1e999"), std::string::npos) << what;
+  EXPECT_EQ(what.find("[json.exception"), std::string::npos) << what;
 }
