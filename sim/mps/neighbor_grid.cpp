@@ -1,5 +1,6 @@
 #include "sim/mps/neighbor_grid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -137,19 +138,30 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
 
 template <int D>
 std::vector<char> NeighborGrid<D>::mark_near(const std::vector<Vec>& x, const std::vector<char>& flag) const {
-  std::vector<char> cell_flag(cell_count(), 0), near(x.size(), 0);
-  std::vector<char> gridded(x.size(), 0);
-  for (auto i : sorted_) gridded[i] = 1;
-  for (std::size_t c = 0; c < cell_count(); ++c)
-    for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s)
-      if (flag[sorted_[s]]) { cell_flag[c] = 1; break; }
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 4096), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      if (!gridded[i]) continue;
-      bool hit = false;
-      for_each_neighbor_cell(cell_of(x[i]), [&](std::int64_t c) { hit = hit || cell_flag[c]; });
-      near[i] = hit;
+  // The cells holding a flagged particle, dilated by one cell (the 3^D neighbourhood is symmetric, so a particle's
+  // neighbourhood holds a flagged cell exactly when its own cell lies in the dilation); then each gridded particle
+  // takes its cell's mark, walked cell by cell through sorted_ (no cell_of, no 3^D lookups per particle: a tank's
+  // ~6 walls per fluid particle made that 7 % of an 8k step).
+  const std::size_t nc = cell_count();
+  std::vector<char> near_cell(nc, 0), near(x.size(), 0);
+  for (std::size_t c = 0; c < nc; ++c) {
+    bool flagged = false;
+    for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1] && !flagged; ++s) flagged = flag[sorted_[s]] != 0;
+    if (!flagged) continue;
+    Eigen::Matrix<int, D, 1> cc;  // the inverse of key()
+    auto k = static_cast<std::int64_t>(c);
+    for (int d = 0; d < D; ++d) {
+      cc[d] = static_cast<int>(k % dims_[d]);
+      k /= dims_[d];
     }
+    for_each_neighbor_run(cc, [&](std::int64_t first, std::int64_t last) {
+      std::fill(near_cell.begin() + first, near_cell.begin() + last + 1, char(1));
+    });
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nc, 1024), [&](const auto& r) {
+    for (std::size_t c = r.begin(); c != r.end(); ++c)
+      if (near_cell[c])
+        for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) near[sorted_[s]] = 1;
   });
   return near;
 }

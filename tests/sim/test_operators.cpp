@@ -111,6 +111,45 @@ void check_neighbors(std::uint32_t seed) {
 TEST(NeighborGrid, EqualsBruteForce2D) { check_neighbors<2>(1); }
 TEST(NeighborGrid, EqualsBruteForce3D) { check_neighbors<3>(2); }
 
+template <int D>
+void check_mark_near(std::uint32_t seed) {
+  // mark_near: every particle within one cell size of a flagged one is marked (what the solver relies on: walls
+  // within r_e of the fluid get neighbour lists), none is marked beyond two cell diagonals (the 3^D cells around
+  // it), particles left out of the grid never are; and some are marked, some not.
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::vector<VecD<D>> x(D == 2 ? 3000 : 4000);
+  for (auto& p : x)
+    for (int k = 0; k < D; ++k) p[k] = U(rng) * (k == 0 ? 2.0 : 1.0);
+  std::vector<char> flag(x.size(), 0), include(x.size(), 1);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    flag[i] = x[i][0] < 0.3 && (i % 5) == 0;
+    include[i] = (i % 7) != 0;
+  }
+  const double h = 0.07;
+  NeighborGrid<D> grid;
+  grid.build(x, h, &include);
+  const std::vector<char> near = grid.mark_near(x, flag);
+  std::size_t marked = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double d = 1e9;
+    for (std::size_t j = 0; j < x.size(); ++j)
+      if (flag[j] && include[j]) d = std::min(d, (x[j] - x[i]).norm());
+    if (!include[i]) {
+      ASSERT_FALSE(near[i]) << i;
+      continue;
+    }
+    if (d <= h) ASSERT_TRUE(near[i]) << i << " at " << d;
+    if (d > 2.0 * std::sqrt(double(D)) * h) ASSERT_FALSE(near[i]) << i << " at " << d;
+    marked += near[i] != 0;
+  }
+  EXPECT_GT(marked, x.size() / 20);
+  EXPECT_LT(marked, x.size() / 2);
+}
+
+TEST(NeighborGrid, MarkNearCoversOneCellAroundTheFlagged2D) { check_mark_near<2>(4); }
+TEST(NeighborGrid, MarkNearCoversOneCellAroundTheFlagged3D) { check_mark_near<3>(5); }
+
 TEST(NeighborGrid, CellOrderIsAPermutation) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(0.0, 1.0);
