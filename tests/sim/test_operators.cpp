@@ -81,13 +81,20 @@ TEST(Kernel, LatticeConstantsMatchHandSums2D) {
 TEST(Operators, ExactOnLattice2D) { check_operators<2>(2.1); check_operators<2>(3.1); }
 TEST(Operators, ExactOnLattice3D) { check_operators<3>(2.1); check_operators<3>(3.1); }
 
+// Uniform random points in [0, 2] x [0, 1]^(D-1): 3000 in 2D, 4000 in 3D.
 template <int D>
-void check_neighbors(std::uint32_t seed) {
+std::vector<VecD<D>> random_points(std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   std::vector<VecD<D>> x(D == 2 ? 3000 : 4000);
   for (auto& p : x)
     for (int k = 0; k < D; ++k) p[k] = U(rng) * (k == 0 ? 2.0 : 1.0);
+  return x;
+}
+
+template <int D>
+void check_neighbors(std::uint32_t seed) {
+  const std::vector<VecD<D>> x = random_points<D>(seed);
   std::vector<char> need(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) need[i] = (i % 3) != 0;
   const double r = 0.07;
@@ -116,11 +123,7 @@ void check_mark_near(std::uint32_t seed) {
   // mark_near: every particle within one cell size of a flagged one is marked (what the solver relies on: walls
   // within r_e of the fluid get neighbour lists), none is marked beyond two cell diagonals (the 3^D cells around
   // it), particles left out of the grid never are; and some are marked, some not.
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<VecD<D>> x(D == 2 ? 3000 : 4000);
-  for (auto& p : x)
-    for (int k = 0; k < D; ++k) p[k] = U(rng) * (k == 0 ? 2.0 : 1.0);
+  const std::vector<VecD<D>> x = random_points<D>(seed);
   std::vector<char> flag(x.size(), 0), include(x.size(), 1);
   for (std::size_t i = 0; i < x.size(); ++i) {
     flag[i] = x[i][0] < 0.3 && (i % 5) == 0;
