@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "render/sampling.h"
 #include "sim/util/error.h"
 
 namespace mpsfx::render {
@@ -79,11 +80,7 @@ SceneBvh::SceneBvh(const EmbreeDevice& device, const FrameScene& fs, const Rende
     if (gd.normals) {
       auto& cn = corner_normals_.emplace_back(m.triangles.size());
       for (std::size_t t = 0; t < m.triangles.size(); ++t)
-        for (int c = 0; c < 3; ++c) {
-          const Eigen::Vector3f& n = m.normals[m.triangles[t][c]];
-          const float l2 = n.squaredNorm();
-          cn[t][c] = PackedNormal::pack(l2 > 0.0f ? Eigen::Vector3f(n / std::sqrt(l2)) : n);
-        }
+        for (int c = 0; c < 3; ++c) cn[t][c] = PackedNormal::pack(unit(m.normals[m.triangles[t][c]]));
       gd.corner_normals = cn.data();
     }
     add(gd, m.positions.data(), m.positions.size(), m.triangles.data(), m.triangles.size());
