@@ -110,6 +110,39 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
   }
 }
 
+// The CSF force itself on a round free drop (the lattice disk, before any step): its inward component integrated
+// over the drop, sum_i rho a_i . (-r_i/|r_i|) l0^2, is the Laplace force of the whole rim, 2 pi sigma, whatever R.
+// Measured: 1.124 / 1.052 / 1.055 of it for R/l0 = 6 / 8 / 10. After the drop has relaxed for 1 s the same sum is
+// 0.66 / 0.65 / 0.55 (probe, 2026-12-17): the tension packs the surface row against the next one, the smoothed colour
+// of the outermost particles rises and the part of the colour jump that the liquid's particles carry shrinks; that
+// is the static drop's low Laplace jump below (docs/bubble.md).
+TEST(SurfaceTension, CsfForceOnARoundDropIntegratesToTheLaplaceForce) {
+  const double l0 = 0.025, sigma = 1.0;
+  for (double R : {0.15, 0.2, 0.25}) {
+    auto scene = test::scene_from(test::drop_json(l0, R, sigma, 1.0, 0.05, "csf_brackbill1992"));
+    Simulation<2> sim(scene);
+    const auto& p = sim.solver().particles();
+    const auto mats = material_props(scene);
+    auto force = mps::make_surface_tension<2>(surface_tension_settings(scene), mats, scene.l0);
+    std::vector<Eigen::Vector2d> acc(p.size(), Eigen::Vector2d::Zero());
+    const mps::ForceContext<2> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
+                                   sim.solver().lattice_lap(), scene.l0, 1e-3};
+    force->accelerate(ctx, acc);
+    double inward = 0, tangential = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      const Eigen::Vector2d r = p.x[i].normalized();
+      inward += -acc[i].dot(r) * l0 * l0;  // rho = 1
+      tangential += (acc[i] - acc[i].dot(r) * r).norm() * l0 * l0;
+    }
+    const double ratio = inward / (2 * M_PI * sigma);
+    std::printf("CSF on a round drop R/l0 = %.0f: inward force %.3f of 2 pi sigma, |tangential| %.3g of it\n", R / l0,
+                ratio, tangential / (2 * M_PI * sigma));
+    EXPECT_NEAR(ratio, 1.0, 0.15) << "R = " << R;
+    EXPECT_LT(tangential, 0.1 * 2 * M_PI * sigma) << "R = " << R;
+  }
+}
+
 // Young-Laplace: the interior pressure of a static free drop is sigma/R (2D), for three radii and both models.
 // Viscosity 0.05 damps the initial capillary waves; the interior pressure is averaged over t in [0.5, 1] s.
 TEST(SurfaceTension, StaticDropLaplaceJump) {
@@ -122,7 +155,8 @@ TEST(SurfaceTension, StaticDropLaplaceJump) {
       const double err = (r.dp - r.dp_exact) / r.dp_exact;
       std::printf("static drop %s R=%.2f (R/l0=%.0f, %zu particles): dp = %.3f Pa, sigma/R = %.3f Pa, error %+.1f%%, "
                   "|v|max = %.3g m/s\n", model.c_str(), R, R / l0, r.particles, r.dp, r.dp_exact, 100 * err, r.vmax);
-      // CSF: measured -21%, -32%, -47% for R/l0 = 6, 8, 10 (t = 1 s). The count model (nomura2001) comes out
+      // CSF: measured -21%, -32%, -47% for R/l0 = 6, 8, 10 (t = 1 s): the surface row packs and the force's
+      // integral falls to 0.55-0.66 of 2 pi sigma (CsfForceOnARoundDropIntegratesToTheLaplaceForce). The count model (nomura2001) comes out
       // -83..-95% low: its count rises as the tension packs the surface layer (see docs/bubble.md); only its
       // stability is asserted here.
       if (model == "csf_brackbill1992") {
