@@ -93,9 +93,28 @@ inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent
 }
 
 // Camera rays go to Embree eight at a time, a 4 x 2 block of pixels: coherent rays share the packet's traversal
-// (2.7 times the single-ray rate here for a frame-filling mesh). Later rays of a path are incoherent and go singly.
+// (2.7 times the single-ray rate here for a frame-filling mesh). The paths of the block then go on together as a
+// packet while enough of them are alive (trace_packet).
 constexpr int kPacketW = 4, kPacketH = 2, kPacket = kPacketW * kPacketH;
 static_assert(kTile % kPacketW == 0 && kTile % kPacketH == 0);
+
+// Lane `lane` of a packet: the ray o + t d, t in [0, inf), no hit yet.
+inline void set_lane(RTCRayHit8& rh, int lane, const Vec3& o, const Vec3& d) {
+  rh.ray.org_x[lane] = o.x();
+  rh.ray.org_y[lane] = o.y();
+  rh.ray.org_z[lane] = o.z();
+  rh.ray.dir_x[lane] = d.x();
+  rh.ray.dir_y[lane] = d.y();
+  rh.ray.dir_z[lane] = d.z();
+  rh.ray.tnear[lane] = 0.0f;
+  rh.ray.tfar[lane] = kInf;
+  rh.ray.time[lane] = 0.0f;
+  rh.ray.mask[lane] = 0xffffffffu;
+  rh.ray.id[lane] = 0;
+  rh.ray.flags[lane] = 0;
+  rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+}
 
 inline Hit packet_hit(const RTCRayHit8& rh, int lane) {
   Hit h;
@@ -300,155 +319,221 @@ bool continue_path(const Ctx& c, float eps, PathState& st, const BsdfSample& s, 
   return st.beta.maxCoeff() > 0.0f && st.beta.allFinite();
 }
 
-// Radiance along one camera ray. `rng` is stream 0 of the (seed, pixel, sample) key; split branches draw from
-// their own streams of the same key.
-Rgb trace_path(const Ctx& c, const Vec3& o0, const Vec3& d0, const Hit& first, CounterRng& rng0, std::uint64_t seed,
-               std::uint64_t pixel, std::uint32_t sample, Counters& k) {
-  const auto& mats = c.cfg.materials;
-  const RTCScene scene = c.bvh.scene();
-  Rgb L = Rgb::Zero();
+// One camera ray's path, vertex by vertex, as a resumable state: the caller traces the ray the path asks for
+// (origin(), direction()) and hands the hit to vertex(). Paths of neighbouring pixels then go to Embree together
+// (PathPacket below). `rng` is stream 0 of the (seed, pixel, sample) key; split branches draw from their own
+// streams of the same key. A path's arithmetic and random numbers do not depend on which rays share its packet.
+class PathLane {
+public:
+  void start(const Ctx& c, const Vec3& o0, const Vec3& d0, const CounterRng& rng0, std::uint64_t seed,
+             std::uint64_t pixel, std::uint32_t sample) {
+    PathState fresh;
+    fresh.o = o0;
+    fresh.d = d0;
+    fresh.prev_p = o0;
+    fresh.media = c.camera_media;
+    st_ = fresh;
+    rng_ = rng0;
+    L_ = Rgb::Zero();
+    n_pending_ = splits_ = 0;
+    seed_ = seed;
+    pixel_ = pixel;
+    sample_ = sample;
+  }
+  const Vec3& origin() const { return st_.o; }
+  const Vec3& direction() const { return st_.d; }
+  const Rgb& radiance() const { return L_; }
+  // The next waiting branch of a split path; false when the path is done.
+  bool next_branch() {
+    if (n_pending_ == 0) return false;
+    st_ = pending_[--n_pending_].s;
+    rng_ = CounterRng(seed_, pixel_, sample_, st_.stream);
+    return true;
+  }
+  // The vertex at hit h of the ray (origin(), direction()). True: the branch goes on with a new ray; false: it ended.
+  bool vertex(const Ctx& c, const Hit& h, Counters& k) {
+    const auto& mats = c.cfg.materials;
+    PathState& st = st_;
+    CounterRng& rng = rng_;
+    Rgb& L = L_;
+    const std::uint64_t seed = seed_, pixel = pixel_;
+    const std::uint32_t sample = sample_;
+    (st.camera_ray ? k.camera : k.extension) += 1;
+    st.camera_ray = false;
+    if (const int med = st.media.top(mats); med >= 0) st.beta *= transmittance(mats[med], h.found ? h.t : kInf);
+    if (!h.found) {
+      if (c.cfg.sky.enabled && !st.nee_covered) {
+        const float w = st.full_weight ? 1.0f : power_heuristic(st.prev_pdf, c.p_select * sky_pdf(st.d));
+        L += st.beta * c.cfg.sky.radiance(st.d) * w;
+      }
+      return false;
+    }
+    const GeomData& g = c.bvh.geom(h.geom);
+    const Vec3 p = st.o + h.t * st.d;
+    if (g.kind == GeomData::Light) {
+      const AreaLight& l = c.cfg.lights[g.light];
+      const float cos_l = -st.d.dot(l.normal);
+      if (cos_l > 0.0f && !st.nee_covered) {
+        const float dist2 = (p - st.prev_p).squaredNorm();
+        const float w =
+            st.full_weight ? 1.0f : power_heuristic(st.prev_pdf, c.p_select * dist2 / (cos_l * l.area()));
+        L += st.beta * l.radiance * w;
+      }
+      return false;  // emitters neither reflect nor transmit
+    }
+    // Offsets grow with the hit's distance from the origin (a few float ulps), so far hits on the floor do not
+    // find their own surface again.
+    const float eps = c.eps + 4e-7f * p.cwiseAbs().maxCoeff();
+    Vec3 ng, ns;
+    if (!surface_normals(g, h, ng, ns)) {  // degenerate triangle: step over it
+      st.o = p + st.d * eps;
+      if (++st.passes > kMaxPassThrough) return false;
+      return true;
+    }
+    const Material& m = mats[g.material];
+    const Vec3 wo_w = -st.d;
+    float eta = 1.0f;
+    bool entering = false;
+    if (m.transmissive()) {
+      const Crossing x = classify_dielectric(mats, st.media, g.material, wo_w.dot(ng) > 0.0f);
+      entering = x.entering;
+      if (x.pass_through) {  // no interface here: the region belongs to a medium of higher priority
+        if (entering) {
+          if (!st.media.push(g.material)) return false;
+        } else {
+          st.media.remove(g.material);
+        }
+        st.o = p + ng * (entering ? -eps : eps);
+        if (!c.transmit_shadows) st.full_weight = true;  // shadow rays stop at every dielectric surface
+        if (++st.passes > kMaxPassThrough) return false;
+        return true;
+      }
+      eta = x.eta;
+      if ((wo_w.dot(ns) > 0.0f) != (wo_w.dot(ng) > 0.0f)) ns = ng;
+    } else {
+      if (wo_w.dot(ng) < 0.0f) {
+        ng = -ng;
+        ns = -ns;
+      }
+      if (wo_w.dot(ns) <= 0.0f) ns = ng;
+    }
+    if (st.depth >= c.cfg.max_depth) return false;
+
+    const Bsdf bsdf = Bsdf::make(m, m.albedo_at(p), eta, wo_w.dot(ns));
+    // Follows the path into world direction wi_w; false ends the branch.
+    auto follow = [&](PathState& path, const BsdfSample& s, const Vec3& wi_w, CounterRng& r) {
+      if (!m.transmissive() && (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f))
+        return false;  // a shading-normal lobe reaching under the geometric surface
+      return continue_path(c, eps, path, s, p, ng, wo_w, wi_w, g.material, entering, r);
+    };
+
+    if (bsdf.is_delta()) {
+      // Mirrors and smooth interfaces: directions reflected and refracted about ns in world coordinates (no
+      // tangent frame), and no light sampling.
+      BsdfSample refl, trans;
+      if (m.transmissive() && splits_ < kMaxSplits && n_pending_ < kMaxSplits && bsdf.split(wo_w, ns, refl, trans)) {
+        PathState& branch = *new (&pending_[n_pending_].s) PathState(st);
+        branch.stream = static_cast<std::uint32_t>(++splits_);
+        CounterRng branch_rng(seed, pixel, sample, branch.stream);
+        if (follow(branch, refl, unit_near(refl.wi), branch_rng)) ++n_pending_;
+        if (!follow(st, trans, unit_near(trans.wi), rng)) return false;
+        return true;
+      }
+      const float uc = rng.next();
+      rng.skip(2);  // the two a glossy lobe draws for its direction: vertices consume the stream alike
+      BsdfSample s;
+      if (!bsdf.sample_delta(wo_w, ns, uc, s) || !follow(st, s, unit_near(s.wi), rng)) return false;
+      return true;
+    }
+
+    Vec3 t, b;
+    orthonormal_basis(ns, t, b);
+    const Vec3 wo(wo_w.dot(t), wo_w.dot(b), wo_w.dot(ns));
+    if (c.n_lights > 0) {
+      const float us = rng.next(), u1 = rng.next(), u2 = rng.next();
+      LightSample ls;
+      if (sample_light(c, p, us, u1, u2, ls)) {
+        const Vec3 wi(ls.wi.dot(t), ls.wi.dot(b), ls.wi.dot(ns));
+        const bool above = ls.wi.dot(ng) > 0.0f;
+        float pdf_bsdf = 0.0f;
+        const Rgb f = bsdf.eval(wo, wi, pdf_bsdf) * std::abs(wi.z());
+        if ((m.transmissive() || above) && f.maxCoeff() > 0.0f) {
+          // The shadow ray starts in the medium on its side of this surface.
+          Media shadow_media = st.media;
+          if (m.transmissive() && above != (wo_w.dot(ng) > 0.0f)) {
+            if (entering) shadow_media.push(g.material); else shadow_media.remove(g.material);
+          }
+          const Vec3 so = p + ng * (above ? eps : -eps);
+          const float tmax = std::isinf(ls.dist) ? kInf : ls.dist * (1.0f - 1e-4f) - eps;
+          bool crossed = false;
+          const Rgb tr = shadow_transmittance(c, eps, so, ls.wi, tmax, shadow_media, crossed, k);
+          if (tr.maxCoeff() > 0.0f) {
+            const float w = power_heuristic(ls.pdf, pdf_bsdf);
+            L += st.beta * f * tr * ls.radiance * (w / ls.pdf);
+          }
+        }
+      }
+    }
+    const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
+    BsdfSample s;
+    if (!bsdf.sample(wo, uc, u1, u2, s)) return false;
+    if (!follow(st, s, unit_near(s.wi.x() * t + s.wi.y() * b + s.wi.z() * ns), rng)) return false;
+    return true;
+  }
+
+private:
   // Branches waiting their turn, constructed only when a path splits (most never do).
   union Slot {
     Slot() {}
     PathState s;
-  } pending[kMaxSplits];
-  int n_pending = 0, splits = 0;
-  PathState st;
-  st.o = o0;
-  st.d = d0;
-  st.prev_p = o0;
-  st.media = c.camera_media;
-  CounterRng rng = rng0;
+  } pending_[kMaxSplits];
+  PathState st_;
+  CounterRng rng_{0, 0, 0};
+  Rgb L_ = Rgb::Zero();
+  int n_pending_ = 0, splits_ = 0;
+  std::uint64_t seed_ = 0, pixel_ = 0;
+  std::uint32_t sample_ = 0;
+};
+
+// Runs the live paths of a packet to their ends. Each round traces the ray every live path asks for: at least
+// kPacketMin of them go to Embree as one packet (the others' lanes masked off), fewer go singly. The paths of a
+// 4 x 2 pixel block stay coherent for a bounce or two where they meet a smooth surface together (refraction into a
+// liquid, a mirror, the inside of a drop). Measured in one process, renders alternating (1280 x 720, 1 spp, the
+// 100k-triangle ball of bench_render): water 7-8 % and tissue 6-8 % faster than single rays after the camera's
+// packet (medians of 16 and 6 alternations; a threshold of 2, 4 or 6 lanes, or starting a split path's waiting
+// branches only when the whole packet's current branches have ended, not distinguishable from it in the noise).
+// The images are bit for bit those of single rays: a path's arithmetic does not depend on the packet it rides in.
+constexpr int kPacketMin = 3;
+
+void trace_packet(const Ctx& c, PathLane* lanes, bool* live, Counters& k) {
+  const RTCScene scene = c.bvh.scene();
   for (;;) {
-    // One branch, vertex by vertex; `break` ends the branch.
-    for (;;) {
-      const Hit h = st.camera_ray ? first : intersect(scene, st.o, st.d, false);
-      (st.camera_ray ? k.camera : k.extension) += 1;
-      st.camera_ray = false;
-      if (const int med = st.media.top(mats); med >= 0) st.beta *= transmittance(mats[med], h.found ? h.t : kInf);
-      if (!h.found) {
-        if (c.cfg.sky.enabled && !st.nee_covered) {
-          const float w = st.full_weight ? 1.0f : power_heuristic(st.prev_pdf, c.p_select * sky_pdf(st.d));
-          L += st.beta * c.cfg.sky.radiance(st.d) * w;
-        }
-        break;
+    int n = 0;
+    for (int lane = 0; lane < kPacket; ++lane) n += live[lane];
+    if (n == 0) return;
+    Hit hits[kPacket];
+    if (n >= kPacketMin) {
+      alignas(32) int valid[kPacket];
+      RTCRayHit8 rh;
+      for (int lane = 0; lane < kPacket; ++lane) {
+        valid[lane] = live[lane] ? -1 : 0;
+        // Masked lanes get a well-formed ray too: Embree's incoherent packet path checks every lane's ray.
+        if (live[lane]) set_lane(rh, lane, lanes[lane].origin(), lanes[lane].direction());
+        else set_lane(rh, lane, Vec3::Zero(), Vec3::UnitZ());
       }
-      const GeomData& g = c.bvh.geom(h.geom);
-      const Vec3 p = st.o + h.t * st.d;
-      if (g.kind == GeomData::Light) {
-        const AreaLight& l = c.cfg.lights[g.light];
-        const float cos_l = -st.d.dot(l.normal);
-        if (cos_l > 0.0f && !st.nee_covered) {
-          const float dist2 = (p - st.prev_p).squaredNorm();
-          const float w =
-              st.full_weight ? 1.0f : power_heuristic(st.prev_pdf, c.p_select * dist2 / (cos_l * l.area()));
-          L += st.beta * l.radiance * w;
-        }
-        break;  // emitters neither reflect nor transmit
-      }
-      // Offsets grow with the hit's distance from the origin (a few float ulps), so far hits on the floor do not
-      // find their own surface again.
-      const float eps = c.eps + 4e-7f * p.cwiseAbs().maxCoeff();
-      Vec3 ng, ns;
-      if (!surface_normals(g, h, ng, ns)) {  // degenerate triangle: step over it
-        st.o = p + st.d * eps;
-        if (++st.passes > kMaxPassThrough) break;
-        continue;
-      }
-      const Material& m = mats[g.material];
-      const Vec3 wo_w = -st.d;
-      float eta = 1.0f;
-      bool entering = false;
-      if (m.transmissive()) {
-        const Crossing x = classify_dielectric(mats, st.media, g.material, wo_w.dot(ng) > 0.0f);
-        entering = x.entering;
-        if (x.pass_through) {  // no interface here: the region belongs to a medium of higher priority
-          if (entering) {
-            if (!st.media.push(g.material)) break;
-          } else {
-            st.media.remove(g.material);
-          }
-          st.o = p + ng * (entering ? -eps : eps);
-          if (!c.transmit_shadows) st.full_weight = true;  // shadow rays stop at every dielectric surface
-          if (++st.passes > kMaxPassThrough) break;
-          continue;
-        }
-        eta = x.eta;
-        if ((wo_w.dot(ns) > 0.0f) != (wo_w.dot(ng) > 0.0f)) ns = ng;
-      } else {
-        if (wo_w.dot(ng) < 0.0f) {
-          ng = -ng;
-          ns = -ns;
-        }
-        if (wo_w.dot(ns) <= 0.0f) ns = ng;
-      }
-      if (st.depth >= c.cfg.max_depth) break;
-
-      const Bsdf bsdf = Bsdf::make(m, m.albedo_at(p), eta, wo_w.dot(ns));
-      // Follows the path into world direction wi_w; false ends the branch.
-      auto follow = [&](PathState& path, const BsdfSample& s, const Vec3& wi_w, CounterRng& r) {
-        if (!m.transmissive() && (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f))
-          return false;  // a shading-normal lobe reaching under the geometric surface
-        return continue_path(c, eps, path, s, p, ng, wo_w, wi_w, g.material, entering, r);
-      };
-
-      if (bsdf.is_delta()) {
-        // Mirrors and smooth interfaces: directions reflected and refracted about ns in world coordinates (no
-        // tangent frame), and no light sampling.
-        BsdfSample refl, trans;
-        if (m.transmissive() && splits < kMaxSplits && n_pending < kMaxSplits && bsdf.split(wo_w, ns, refl, trans)) {
-          PathState& branch = *new (&pending[n_pending].s) PathState(st);
-          branch.stream = static_cast<std::uint32_t>(++splits);
-          CounterRng branch_rng(seed, pixel, sample, branch.stream);
-          if (follow(branch, refl, unit_near(refl.wi), branch_rng)) ++n_pending;
-          if (!follow(st, trans, unit_near(trans.wi), rng)) break;
-          continue;
-        }
-        const float uc = rng.next();
-        rng.skip(2);  // the two a glossy lobe draws for its direction: vertices consume the stream alike
-        BsdfSample s;
-        if (!bsdf.sample_delta(wo_w, ns, uc, s) || !follow(st, s, unit_near(s.wi), rng)) break;
-        continue;
-      }
-
-      Vec3 t, b;
-      orthonormal_basis(ns, t, b);
-      const Vec3 wo(wo_w.dot(t), wo_w.dot(b), wo_w.dot(ns));
-      if (c.n_lights > 0) {
-        const float us = rng.next(), u1 = rng.next(), u2 = rng.next();
-        LightSample ls;
-        if (sample_light(c, p, us, u1, u2, ls)) {
-          const Vec3 wi(ls.wi.dot(t), ls.wi.dot(b), ls.wi.dot(ns));
-          const bool above = ls.wi.dot(ng) > 0.0f;
-          float pdf_bsdf = 0.0f;
-          const Rgb f = bsdf.eval(wo, wi, pdf_bsdf) * std::abs(wi.z());
-          if ((m.transmissive() || above) && f.maxCoeff() > 0.0f) {
-            // The shadow ray starts in the medium on its side of this surface.
-            Media shadow_media = st.media;
-            if (m.transmissive() && above != (wo_w.dot(ng) > 0.0f)) {
-              if (entering) shadow_media.push(g.material); else shadow_media.remove(g.material);
-            }
-            const Vec3 so = p + ng * (above ? eps : -eps);
-            const float tmax = std::isinf(ls.dist) ? kInf : ls.dist * (1.0f - 1e-4f) - eps;
-            bool crossed = false;
-            const Rgb tr = shadow_transmittance(c, eps, so, ls.wi, tmax, shadow_media, crossed, k);
-            if (tr.maxCoeff() > 0.0f) {
-              const float w = power_heuristic(ls.pdf, pdf_bsdf);
-              L += st.beta * f * tr * ls.radiance * (w / ls.pdf);
-            }
-          }
-        }
-      }
-      const float uc = rng.next(), u1 = rng.next(), u2 = rng.next();
-      BsdfSample s;
-      if (!bsdf.sample(wo, uc, u1, u2, s)) break;
-      if (!follow(st, s, unit_near(s.wi.x() * t + s.wi.y() * b + s.wi.z() * ns), rng)) break;
+      RTCIntersectContext ictx;
+      rtcInitIntersectContext(&ictx);
+      ictx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+      rtcIntersect8(valid, scene, &ictx, &rh);
+      for (int lane = 0; lane < kPacket; ++lane)
+        if (live[lane]) hits[lane] = packet_hit(rh, lane);
+    } else {
+      for (int lane = 0; lane < kPacket; ++lane)
+        if (live[lane]) hits[lane] = intersect(scene, lanes[lane].origin(), lanes[lane].direction(), false);
     }
-    if (n_pending == 0) break;
-    st = pending[--n_pending].s;
-    rng = CounterRng(seed, pixel, sample, st.stream);
+    for (int lane = 0; lane < kPacket; ++lane)
+      if (live[lane]) live[lane] = lanes[lane].vertex(c, hits[lane], k) || lanes[lane].next_branch();
   }
-  return L;
 }
 
 struct CameraFrame {
@@ -522,37 +607,37 @@ Image PathTracer::render(const RenderConfig& cfg, const FrameScene& scene, Trace
           for (int lane = 0; lane < kPacket; ++lane) {
             const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
             valid[lane] = x < x1 && y < y1 ? -1 : 0;
-            if (!valid[lane]) continue;
+            if (!valid[lane]) {
+              set_lane(rh, lane, Vec3::Zero(), Vec3::UnitZ());  // masked, but well-formed (see trace_packet)
+              continue;
+            }
             CounterRng rng(cfg.seed, static_cast<std::uint64_t>(y) * img.width + x, static_cast<std::uint32_t>(s));
             const float jx = rng.next(), jy = rng.next();
-            const Vec3 d = dirs[lane] = cam.dir(static_cast<float>(x) + jx, static_cast<float>(y) + jy);
-            rh.ray.org_x[lane] = cam.position.x();
-            rh.ray.org_y[lane] = cam.position.y();
-            rh.ray.org_z[lane] = cam.position.z();
-            rh.ray.dir_x[lane] = d.x();
-            rh.ray.dir_y[lane] = d.y();
-            rh.ray.dir_z[lane] = d.z();
-            rh.ray.tnear[lane] = 0.0f;
-            rh.ray.tfar[lane] = kInf;
-            rh.ray.time[lane] = 0.0f;
-            rh.ray.mask[lane] = 0xffffffffu;
-            rh.ray.id[lane] = 0;
-            rh.ray.flags[lane] = 0;
-            rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-            rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+            dirs[lane] = cam.dir(static_cast<float>(x) + jx, static_cast<float>(y) + jy);
+            set_lane(rh, lane, cam.position, dirs[lane]);
           }
           RTCIntersectContext ictx;
           rtcInitIntersectContext(&ictx);
           ictx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
           rtcIntersect8(valid, bvh.scene(), &ictx, &rh);
+          PathLane lanes[kPacket];
+          bool live[kPacket];
           for (int lane = 0; lane < kPacket; ++lane) {
+            live[lane] = false;
             if (!valid[lane]) continue;
             const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
             const std::uint64_t pixel = static_cast<std::uint64_t>(y) * img.width + x;
             CounterRng rng(cfg.seed, pixel, static_cast<std::uint32_t>(s));
             rng.skip(2);  // the pixel jitter drawn above
-            Rgb l = trace_path(c, cam.position, dirs[lane], packet_hit(rh, lane), rng, cfg.seed, pixel,
-                               static_cast<std::uint32_t>(s), k);
+            PathLane& path = lanes[lane];
+            path.start(c, cam.position, dirs[lane], rng, cfg.seed, pixel, static_cast<std::uint32_t>(s));
+            live[lane] = path.vertex(c, packet_hit(rh, lane), k) || path.next_branch();
+          }
+          trace_packet(c, lanes, live, k);
+          for (int lane = 0; lane < kPacket; ++lane) {
+            if (!valid[lane]) continue;
+            const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
+            Rgb l = lanes[lane].radiance();
             if (!l.allFinite()) {
               ++k.dropped;
               continue;
