@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <new>
 
 #include <tbb/blocked_range.h>
@@ -92,42 +93,40 @@ inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent
   return h;
 }
 
-// Camera rays go to Embree eight at a time, a 4 x 2 block of pixels: coherent rays share the packet's traversal
-// (2.7 times the single-ray rate here for a frame-filling mesh). The paths of the block then go on together as a
-// packet while enough of them are alive (trace_packet).
-constexpr int kPacketW = 4, kPacketH = 2, kPacket = kPacketW * kPacketH;
-static_assert(kTile % kPacketW == 0 && kTile % kPacketH == 0);
-
-// Lane `lane` of a packet: the ray o + t d, t in [0, inf), no hit yet.
-inline void set_lane(RTCRayHit8& rh, int lane, const Vec3& o, const Vec3& d) {
-  rh.ray.org_x[lane] = o.x();
-  rh.ray.org_y[lane] = o.y();
-  rh.ray.org_z[lane] = o.z();
-  rh.ray.dir_x[lane] = d.x();
-  rh.ray.dir_y[lane] = d.y();
-  rh.ray.dir_z[lane] = d.z();
-  rh.ray.tnear[lane] = 0.0f;
-  rh.ray.tfar[lane] = kInf;
-  rh.ray.time[lane] = 0.0f;
-  rh.ray.mask[lane] = 0xffffffffu;
-  rh.ray.id[lane] = 0;
-  rh.ray.flags[lane] = 0;
-  rh.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+// Rays go to Embree as streams (rtcIntersect1M), one per round of a tile's paths (below): the rays that continue a
+// coherent beam (camera rays, and rays a mirror or smooth interface turned) as a coherent stream, which Embree
+// traces in packets of rays of one direction octant; the rest, after a diffuse or glossy bounce, as an incoherent
+// stream (one by one).
+inline void set_ray(RTCRayHit& rh, const Vec3& o, const Vec3& d) {
+  rh.ray.org_x = o.x();
+  rh.ray.org_y = o.y();
+  rh.ray.org_z = o.z();
+  rh.ray.dir_x = d.x();
+  rh.ray.dir_y = d.y();
+  rh.ray.dir_z = d.z();
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = kInf;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
 }
 
-inline Hit packet_hit(const RTCRayHit8& rh, int lane) {
+inline Hit hit_of(const RTCRayHit& rh) {
   Hit h;
-  if (rh.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) return h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
   h.found = true;
-  h.t = rh.ray.tfar[lane];
-  h.u = rh.hit.u[lane];
-  h.v = rh.hit.v[lane];
-  h.ng = {rh.hit.Ng_x[lane], rh.hit.Ng_y[lane], rh.hit.Ng_z[lane]};
-  h.geom = rh.hit.geomID[lane];
-  h.prim = rh.hit.primID[lane];
+  h.t = rh.ray.tfar;
+  h.u = rh.hit.u;
+  h.v = rh.hit.v;
+  h.ng = {rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
+  h.geom = rh.hit.geomID;
+  h.prim = rh.hit.primID;
   return h;
 }
+
 
 inline bool occluded(RTCScene scene, const Vec3& o, const Vec3& d, float tmax) {
   RTCIntersectContext ctx;
@@ -266,7 +265,9 @@ struct PathState {
   // MIS state of the last scattering vertex. full_weight: a delta lobe (camera paths through glass, or caustics
   // on), or a path that crossed a surface NEE's shadow rays cannot cross; emitters the path finds then count
   // fully. nee_covered: caustics off and a specular reflection after a non-delta vertex; emitters are left out.
-  bool full_weight = true, nee_covered = false, had_nondelta = false, camera_ray = true;  // camera_ray: first hit given
+  bool full_weight = true, nee_covered = false, had_nondelta = false, camera_ray = true;  // camera_ray: counted apart
+  // The ray continues a coherent beam: a camera ray, or one a delta lobe (mirror, smooth interface) turned.
+  bool coherent = true;
   float prev_pdf = 0.0f;
   Vec3 prev_p;
   Media media;
@@ -286,6 +287,7 @@ bool continue_path(const Ctx& c, float eps, PathState& st, const BsdfSample& s, 
                    const Vec3& wo_w, const Vec3& wi_w, int material, bool entering, CounterRng& rng) {
   const bool crosses = (wi_w.dot(ng) > 0.0f) != (wo_w.dot(ng) > 0.0f);
   st.beta *= s.weight;
+  st.coherent = s.delta;
   if (!s.delta) {
     st.had_nondelta = true;
     st.nee_covered = false;
@@ -320,9 +322,12 @@ bool continue_path(const Ctx& c, float eps, PathState& st, const BsdfSample& s, 
 }
 
 // One camera ray's path, vertex by vertex, as a resumable state: the caller traces the ray the path asks for
-// (origin(), direction()) and hands the hit to vertex(). Paths of neighbouring pixels then go to Embree together
-// (PathPacket below). `rng` is stream 0 of the (seed, pixel, sample) key; split branches draw from their own
-// streams of the same key. A path's arithmetic and random numbers do not depend on which rays share its packet.
+// (origin(), direction()) and hands the hit to vertex(). A tile's paths then go to Embree together (trace_round
+// below). `rng` is stream 0 of the (seed, pixel, sample) key; split branches draw from their own
+// streams of the same key. A path's arithmetic and random numbers do not depend on which rays share its round; the
+// hits can: Embree's packet kernels may round a hit differently from its single-ray kernel (one pixel of 19,200 in
+// the golden "spheres" scene at 16 spp took another turn), so images are deterministic for any thread count and
+// tile order, but not bit for bit those of single rays.
 class PathLane {
 public:
   void start(const Ctx& c, const Vec3& o0, const Vec3& d0, const CounterRng& rng0, std::uint64_t seed,
@@ -343,6 +348,7 @@ public:
   const Vec3& origin() const { return st_.o; }
   const Vec3& direction() const { return st_.d; }
   const Rgb& radiance() const { return L_; }
+  bool coherent() const { return st_.coherent; }
   // The next waiting branch of a split path; false when the path is done.
   bool next_branch() {
     if (n_pending_ == 0) return false;
@@ -495,45 +501,34 @@ private:
   std::uint32_t sample_ = 0;
 };
 
-// Runs the live paths of a packet to their ends. Each round traces the ray every live path asks for: at least
-// kPacketMin of them go to Embree as one packet (the others' lanes masked off), fewer go singly. The paths of a
-// 4 x 2 pixel block stay coherent for a bounce or two where they meet a smooth surface together (refraction into a
-// liquid, a mirror, the inside of a drop). Measured in one process, renders alternating (1280 x 720, 1 spp, the
-// 100k-triangle ball of bench_render): water 7-8 % and tissue 6-8 % faster than single rays after the camera's
-// packet (medians of 16 and 6 alternations; a threshold of 2, 4 or 6 lanes, or starting a split path's waiting
-// branches only when the whole packet's current branches have ended, not distinguishable from it in the noise).
-// The images are bit for bit those of single rays: a path's arithmetic does not depend on the packet it rides in.
-constexpr int kPacketMin = 3;
-
-void trace_packet(const Ctx& c, PathLane* lanes, bool* live, Counters& k) {
+// One round of a tile's paths: traces the ray of each of the m live paths live[0..m), the coherent ones as one
+// stream and the others as another (see set_ray), hands each path its hit, and compacts live[] to the paths that
+// go on. Returns their number. Measured in one process, renders alternating (1280 x 720, 1 spp, the
+// 100k-triangle ball of bench_render, 6 alternations): 1.23x (water), 1.05x (tissue), 1.04x (metal) the speed
+// of 4 x 2 pixel packets carried along the path; those were 1.07-1.08x single rays after the camera packet (water,
+// tissue). One stream for all rays, coherent, gained 1.19x for water but lost 4 % for tissue.
+int trace_round(const Ctx& c, PathLane* paths, int* live, int m, RTCRayHit* rays, Counters& k) {
+  int a = 0;  // coherent rays first, in tile order
+  for (int r = 0; r < m; ++r)
+    if (paths[live[r]].coherent()) std::swap(live[a++], live[r]);
+  for (int r = 0; r < m; ++r) set_ray(rays[r], paths[live[r]].origin(), paths[live[r]].direction());
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
   const RTCScene scene = c.bvh.scene();
-  for (;;) {
-    int n = 0;
-    for (int lane = 0; lane < kPacket; ++lane) n += live[lane];
-    if (n == 0) return;
-    Hit hits[kPacket];
-    if (n >= kPacketMin) {
-      alignas(32) int valid[kPacket];
-      RTCRayHit8 rh;
-      for (int lane = 0; lane < kPacket; ++lane) {
-        valid[lane] = live[lane] ? -1 : 0;
-        // Masked lanes get a well-formed ray too: Embree's incoherent packet path checks every lane's ray.
-        if (live[lane]) set_lane(rh, lane, lanes[lane].origin(), lanes[lane].direction());
-        else set_lane(rh, lane, Vec3::Zero(), Vec3::UnitZ());
-      }
-      RTCIntersectContext ictx;
-      rtcInitIntersectContext(&ictx);
-      ictx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-      rtcIntersect8(valid, scene, &ictx, &rh);
-      for (int lane = 0; lane < kPacket; ++lane)
-        if (live[lane]) hits[lane] = packet_hit(rh, lane);
-    } else {
-      for (int lane = 0; lane < kPacket; ++lane)
-        if (live[lane]) hits[lane] = intersect(scene, lanes[lane].origin(), lanes[lane].direction(), false);
-    }
-    for (int lane = 0; lane < kPacket; ++lane)
-      if (live[lane]) live[lane] = lanes[lane].vertex(c, hits[lane], k) || lanes[lane].next_branch();
+  if (a > 0) {
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect1M(scene, &ctx, rays, static_cast<unsigned>(a), sizeof(RTCRayHit));
   }
+  if (m > a) {
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    rtcIntersect1M(scene, &ctx, rays + a, static_cast<unsigned>(m - a), sizeof(RTCRayHit));
+  }
+  int n_live = 0;
+  for (int r = 0; r < m; ++r) {
+    PathLane& path = paths[live[r]];
+    if (path.vertex(c, hit_of(rays[r]), k) || path.next_branch()) live[n_live++] = live[r];
+  }
+  return n_live;
 }
 
 struct CameraFrame {
@@ -597,58 +592,36 @@ Image PathTracer::render(const RenderConfig& cfg, const FrameScene& scene, Trace
     Counters k;
     Rgb sum[kTile * kTile];
     for (Rgb& v : sum) v = Rgb::Zero();
-    // Sample by sample over the tile's packets; each pixel still sums its samples in order 0, 1, ...
-    for (int s = 0; s < cfg.spp; ++s)
-      for (int by = y0; by < y1; by += kPacketH)
-        for (int bx = x0; bx < x1; bx += kPacketW) {
-          alignas(32) int valid[kPacket];
-          RTCRayHit8 rh;
-          Vec3 dirs[kPacket];
-          for (int lane = 0; lane < kPacket; ++lane) {
-            const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
-            valid[lane] = x < x1 && y < y1 ? -1 : 0;
-            if (!valid[lane]) {
-              set_lane(rh, lane, Vec3::Zero(), Vec3::UnitZ());  // masked, but well-formed (see trace_packet)
-              continue;
-            }
-            CounterRng rng(cfg.seed, static_cast<std::uint64_t>(y) * img.width + x, static_cast<std::uint32_t>(s));
-            const float jx = rng.next(), jy = rng.next();
-            dirs[lane] = cam.dir(static_cast<float>(x) + jx, static_cast<float>(y) + jy);
-            set_lane(rh, lane, cam.position, dirs[lane]);
-          }
-          RTCIntersectContext ictx;
-          rtcInitIntersectContext(&ictx);
-          ictx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-          rtcIntersect8(valid, bvh.scene(), &ictx, &rh);
-          PathLane lanes[kPacket];
-          bool live[kPacket];
-          for (int lane = 0; lane < kPacket; ++lane) {
-            live[lane] = false;
-            if (!valid[lane]) continue;
-            const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
-            const std::uint64_t pixel = static_cast<std::uint64_t>(y) * img.width + x;
-            CounterRng rng(cfg.seed, pixel, static_cast<std::uint32_t>(s));
-            rng.skip(2);  // the pixel jitter drawn above
-            PathLane& path = lanes[lane];
-            path.start(c, cam.position, dirs[lane], rng, cfg.seed, pixel, static_cast<std::uint32_t>(s));
-            live[lane] = path.vertex(c, packet_hit(rh, lane), k) || path.next_branch();
-          }
-          trace_packet(c, lanes, live, k);
-          for (int lane = 0; lane < kPacket; ++lane) {
-            if (!valid[lane]) continue;
-            const int x = bx + lane % kPacketW, y = by + lane / kPacketW;
-            Rgb l = lanes[lane].radiance();
-            if (!l.allFinite()) {
-              ++k.dropped;
-              continue;
-            }
-            if (cfg.max_radiance > 0.0f) {
-              const float mx = l.maxCoeff();
-              if (mx > cfg.max_radiance) l *= cfg.max_radiance / mx;
-            }
-            sum[(y - y0) * kTile + (x - x0)] += l;
-          }
+    // Sample by sample, the tile's paths advance together, a vertex per round: each round traces the ray every live
+    // path asks for (trace_round). Each pixel still sums its samples in order 0, 1, ...
+    const int w = x1 - x0, n = w * (y1 - y0);
+    const std::unique_ptr<PathLane[]> paths(new PathLane[n]);
+    const std::unique_ptr<RTCRayHit[]> rays(new RTCRayHit[n]);
+    const std::unique_ptr<int[]> live(new int[n]);
+    for (int s = 0; s < cfg.spp; ++s) {
+      for (int i = 0; i < n; ++i) {
+        const int x = x0 + i % w, y = y0 + i / w;
+        const std::uint64_t pixel = static_cast<std::uint64_t>(y) * img.width + x;
+        CounterRng rng(cfg.seed, pixel, static_cast<std::uint32_t>(s));
+        const float jx = rng.next(), jy = rng.next();
+        paths[i].start(c, cam.position, cam.dir(static_cast<float>(x) + jx, static_cast<float>(y) + jy), rng,
+                       cfg.seed, pixel, static_cast<std::uint32_t>(s));
+        live[i] = i;
+      }
+      for (int m = n; m > 0;) m = trace_round(c, paths.get(), live.get(), m, rays.get(), k);
+      for (int i = 0; i < n; ++i) {
+        Rgb l = paths[i].radiance();
+        if (!l.allFinite()) {
+          ++k.dropped;
+          continue;
         }
+        if (cfg.max_radiance > 0.0f) {
+          const float mx = l.maxCoeff();
+          if (mx > cfg.max_radiance) l *= cfg.max_radiance / mx;
+        }
+        sum[(i / w) * kTile + (i % w)] += l;
+      }
+    }
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         float* px = img.at(x, y);
