@@ -23,6 +23,7 @@ using Vec3 = Eigen::Vector3f;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kTile = 16;
 constexpr int kMaxPassThrough = 64;  // false hits of nested dielectrics per path, a guard against leaky meshes
+constexpr int kCoherentDepth = 2;  // delta bounces after which a beam's rays are traced as incoherent (trace_round)
 
 // Sky sampling: a mixture of cosine lobe about +y (most of the sky's light comes from above) and the uniform
 // sphere (so the ground and grazing directions keep a density).
@@ -61,11 +62,8 @@ struct Hit {
   unsigned geom = 0, prim = 0;
 };
 
-inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent, float tmax = kInf) {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-  RTCRayHit rh;
+// The ray o + t d, t in [0, tmax), no hit yet.
+inline void set_ray(RTCRayHit& rh, const Vec3& o, const Vec3& d, float tmax = kInf) {
   rh.ray.org_x = o.x();
   rh.ray.org_y = o.y();
   rh.ray.org_z = o.z();
@@ -74,38 +72,6 @@ inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent
   rh.ray.dir_z = d.z();
   rh.ray.tnear = 0.0f;
   rh.ray.tfar = tmax;
-  rh.ray.time = 0.0f;
-  rh.ray.mask = 0xffffffffu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene, &ctx, &rh);
-  Hit h;
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
-  h.found = true;
-  h.t = rh.ray.tfar;
-  h.u = rh.hit.u;
-  h.v = rh.hit.v;
-  h.ng = {rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
-  h.geom = rh.hit.geomID;
-  h.prim = rh.hit.primID;
-  return h;
-}
-
-// Rays go to Embree as streams (rtcIntersect1M), one per round of a tile's paths (below): the rays that continue a
-// coherent beam (camera rays, and rays a mirror or smooth interface turned) as a coherent stream, which Embree
-// traces in packets of rays of one direction octant; the rest, after a diffuse or glossy bounce, as an incoherent
-// stream (one by one).
-inline void set_ray(RTCRayHit& rh, const Vec3& o, const Vec3& d) {
-  rh.ray.org_x = o.x();
-  rh.ray.org_y = o.y();
-  rh.ray.org_z = o.z();
-  rh.ray.dir_x = d.x();
-  rh.ray.dir_y = d.y();
-  rh.ray.dir_z = d.z();
-  rh.ray.tnear = 0.0f;
-  rh.ray.tfar = kInf;
   rh.ray.time = 0.0f;
   rh.ray.mask = 0xffffffffu;
   rh.ray.id = 0;
@@ -127,6 +93,15 @@ inline Hit hit_of(const RTCRayHit& rh) {
   return h;
 }
 
+inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent, float tmax = kInf) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  RTCRayHit rh;
+  set_ray(rh, o, d, tmax);
+  rtcIntersect1(scene, &ctx, &rh);
+  return hit_of(rh);
+}
 
 inline bool occluded(RTCScene scene, const Vec3& o, const Vec3& d, float tmax) {
   RTCIntersectContext ctx;
@@ -326,8 +301,12 @@ bool continue_path(const Ctx& c, float eps, PathState& st, const BsdfSample& s, 
 // below). `rng` is stream 0 of the (seed, pixel, sample) key; split branches draw from their own
 // streams of the same key. A path's arithmetic and random numbers do not depend on which rays share its round; the
 // hits can: Embree's packet kernels may round a hit differently from its single-ray kernel (one pixel of 19,200 in
-// the golden "spheres" scene at 16 spp took another turn), so images are deterministic for any thread count and
-// tile order, but not bit for bit those of single rays.
+// the golden "spheres" scene at 16 spp took another turn), and where two surfaces coincide (a 2D slab's water
+// cavity and its air bubble) they may report the other one of a tie at equal t: a path meeting the interface
+// through the other surface first draws its random numbers in another order (the bubble's frames moved by FLIP
+// 0.006 at 16 and at 512 spp, against 0.014 between two seeds at 512 spp: another noise realisation, no bias seen;
+// the same scene moves by 0.005 between Embree's SSE4.2 and AVX2 kernels with single rays alone). Images are
+// deterministic for any thread count and tile order, not bit for bit those of single rays.
 class PathLane {
 public:
   void start(const Ctx& c, const Vec3& o0, const Vec3& d0, const CounterRng& rng0, std::uint64_t seed,
@@ -348,7 +327,8 @@ public:
   const Vec3& origin() const { return st_.o; }
   const Vec3& direction() const { return st_.d; }
   const Rgb& radiance() const { return L_; }
-  bool coherent() const { return st_.coherent; }
+  // The next ray continues a coherent beam: a camera ray, or one turned by at most kCoherentDepth delta lobes.
+  bool coherent() const { return st_.coherent && st_.depth <= kCoherentDepth; }
   // The next waiting branch of a split path; false when the path is done.
   bool next_branch() {
     if (n_pending_ == 0) return false;
@@ -501,12 +481,16 @@ private:
   std::uint32_t sample_ = 0;
 };
 
-// One round of a tile's paths: traces the ray of each of the m live paths live[0..m), the coherent ones as one
-// stream and the others as another (see set_ray), hands each path its hit, and compacts live[] to the paths that
-// go on. Returns their number. Measured in one process, renders alternating (1280 x 720, 1 spp, the
-// 100k-triangle ball of bench_render, 6 alternations): 1.23x (water), 1.05x (tissue), 1.04x (metal) the speed
-// of 4 x 2 pixel packets carried along the path; those were 1.07-1.08x single rays after the camera packet (water,
-// tissue). One stream for all rays, coherent, gained 1.19x for water but lost 4 % for tissue.
+// One round of a tile's paths: traces the ray of each of the m live paths live[0..m), hands each path its hit, and
+// compacts live[] to the paths that go on; returns their number. The rays go to Embree as two streams
+// (rtcIntersect1M): those that continue a coherent beam (PathLane::coherent) as a coherent stream, which Embree
+// sorts by direction octant and traces in packets, the rest as an incoherent stream (one by one, exactly as
+// rtcIntersect1). Measured in one process, renders alternating, against every ray incoherent (the same speed as
+// single rays, and the same image): bench_render's 100k-triangle ball (1280 x 720, 1 spp, 4 alternations)
+// 1.30x water, 1.07x tissue, 1.10x metal; the bubble's frames 10-12 (the main job's scene and size, 5
+// alternations) 0.99x. Coherent for every ray a delta lobe turned: the ball 1.45 / 1.09 / 1.10x but the bubble 0.84x
+// (deep in its glass and liquid the beams have spread, and packets of spread rays cost more than single ones);
+// camera rays and one delta bounce: ball water 1.21x, bubble 1.01x.
 int trace_round(const Ctx& c, PathLane* paths, int* live, int m, RTCRayHit* rays, Counters& k) {
   int a = 0;  // coherent rays first, in tile order
   for (int r = 0; r < m; ++r)
