@@ -7,7 +7,9 @@
 //
 // The simulation is bit-identical at 1 and 2 threads (positions compared through `mpsfx export`), the surface and
 // the path tracer are deterministic, so the same build gives FLIP 0; the threshold 0.005 is the pipeline golden's
-// (Embree's kernels on other CPUs move a path-traced image by ~2e-4). Refresh deliberately with
+// (Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident water-cavity
+// and air surfaces make it sensitive to which surface of a tie a kernel reports: frame 12 at these settings moved
+// by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). Refresh deliberately with
 // scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
 
