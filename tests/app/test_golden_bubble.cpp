@@ -6,10 +6,11 @@
 // burst comparison by a margin, which shows the threshold catches a change of the physics.
 //
 // The simulation is bit-identical at 1 and 2 threads (positions compared through `mpsfx export`), the surface and
-// the path tracer are deterministic, so the same build gives FLIP 0; the threshold 0.005 is the pipeline golden's
-// (Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident water-cavity
-// and air surfaces make it sensitive to which surface of a tie a kernel reports: frame 12 at these settings moved
-// by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). Refresh deliberately with
+// the path tracer are deterministic, so the same build gives FLIP 0. The threshold, 0.01, is twice the pipeline
+// golden's: Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident
+// water-cavity and air surfaces make it sensitive to which surface of a tie a kernel reports (frame 12 at these
+// settings moved by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). The
+// no-tension burst frame differs by 0.055 (measured the same day), still more than 5 times the threshold. Refresh deliberately with
 // scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
 
@@ -26,7 +27,7 @@ namespace {
 
 const fs::path kSource = MPSFX_SOURCE_DIR;
 const fs::path kGoldenDir = kSource / "tests" / "golden";
-constexpr double kThreshold = 0.005;
+constexpr double kThreshold = 0.01;
 
 bool updating() {
   const char* v = std::getenv("MPSFX_UPDATE_GOLDEN");
