@@ -484,13 +484,13 @@ private:
 // One round of a tile's paths: traces the ray of each of the m live paths live[0..m), hands each path its hit, and
 // compacts live[] to the paths that go on; returns their number. The rays go to Embree as two streams
 // (rtcIntersect1M): those that continue a coherent beam (PathLane::coherent) as a coherent stream, which Embree
-// sorts by direction octant and traces in packets, the rest as an incoherent stream (one by one, exactly as
-// rtcIntersect1). Measured in one process, renders alternating, against every ray in the incoherent stream (the
-// same image as single rays): bench_render's 100k-triangle ball (1280 x 720, 1 spp, 4 alternations)
-// 1.30x water, 1.07x tissue, 1.10x metal; the bubble's frames 10-12 (the main job's scene and size, 5
-// alternations) 0.99x. Coherent for every ray a delta lobe turned: the ball 1.45 / 1.09 / 1.10x but the bubble 0.84x
-// (deep in its glass and liquid the beams have spread, and packets of spread rays cost more than single ones);
-// camera rays and one delta bounce: ball water 1.21x, bubble 1.01x.
+// sorts by direction octant and traces in packets, the rest as an incoherent stream (traced one by one).
+// Measured in one process, renders alternating, against every ray in the incoherent stream (whose bubble frame
+// matched single rays' to FLIP 1e-5 at 512 spp): bench_render's 100k-triangle ball (1280 x 720, 1 spp,
+// 4 alternations) 1.30x water, 1.07x tissue, 1.10x metal; the bubble's frames 10-12 (the main job's scene and
+// size, 5 alternations) 0.99x. Coherent for every ray a delta lobe turned: the ball 1.45 / 1.09 / 1.10x but the
+// bubble 0.84x (deep in its glass and liquid the beams have spread, and packets of spread rays cost more than
+// single ones); camera rays and one delta bounce: ball water 1.21x, bubble 1.01x.
 int trace_round(const Ctx& c, PathLane* paths, int* live, int m, RTCRayHit* rays, Counters& k) {
   int a = 0;  // coherent rays first, in tile order
   for (int r = 0; r < m; ++r)
