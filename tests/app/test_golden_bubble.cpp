@@ -10,8 +10,8 @@
 // golden's: Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident
 // water-cavity and air surfaces make it sensitive to which surface of a tie a kernel reports (frame 12 at these
 // settings moved by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). The
-// no-tension burst frame differs by 0.055 (measured the same day), still more than 5 times the threshold. Refresh deliberately with
-// scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
+// no-tension burst frame differs by 0.055 (measured the same day), still more than 5 times the threshold.
+// Refresh deliberately with scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
