@@ -157,8 +157,8 @@ TEST(SurfaceTension, StaticDropLaplaceJump) {
                   "|v|max = %.3g m/s\n", model.c_str(), R, R / l0, r.particles, r.dp, r.dp_exact, 100 * err, r.vmax);
       // CSF: measured -21%, -32%, -47% for R/l0 = 6, 8, 10 (t = 1 s): the surface row packs and the force's
       // integral falls to 0.55-0.66 of 2 pi sigma (CsfForceOnARoundDropIntegratesToTheLaplaceForce). The count
-      // model (nomura2001) comes out -83..-95% low: its count rises as the tension packs the surface layer (see docs/bubble.md); only its
-      // stability is asserted here.
+      // model (nomura2001) comes out -83..-95% low: its count rises as the tension packs the surface layer (see
+      // docs/bubble.md); only its stability is asserted here.
       if (model == "csf_brackbill1992") {
         EXPECT_LT(std::abs(err), 0.5) << model << " R=" << R;
       }
