@@ -106,21 +106,10 @@ inline Hit intersect(RTCScene scene, const Vec3& o, const Vec3& d, bool coherent
 inline bool occluded(RTCScene scene, const Vec3& o, const Vec3& d, float tmax) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRay r;
-  r.org_x = o.x();
-  r.org_y = o.y();
-  r.org_z = o.z();
-  r.dir_x = d.x();
-  r.dir_y = d.y();
-  r.dir_z = d.z();
-  r.tnear = 0.0f;
-  r.tfar = tmax;
-  r.time = 0.0f;
-  r.mask = 0xffffffffu;
-  r.id = 0;
-  r.flags = 0;
-  rtcOccluded1(scene, &ctx, &r);
-  return r.tfar == -kInf;
+  RTCRayHit rh;
+  set_ray(rh, o, d, tmax);
+  rtcOccluded1(scene, &ctx, &rh.ray);
+  return rh.ray.tfar == -kInf;
 }
 
 // Beer–Lambert transmittance over distance t inside material m (t may be infinite).
