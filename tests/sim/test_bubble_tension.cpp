@@ -51,6 +51,23 @@ StaticDrop run_static_drop(const std::string& model, double R, double l0, double
   return r;
 }
 
+// The scene's tension model applied once to the simulation's current particles (no step): the model and the
+// accelerations it adds.
+struct TensionAt {
+  std::unique_ptr<mps::ForceModel<2>> force;
+  std::vector<Eigen::Vector2d> acc;
+};
+TensionAt tension_now(const SceneSpec& scene, const Simulation<2>& sim) {
+  const auto& p = sim.solver().particles();
+  const auto mats = material_props(scene);
+  TensionAt t{mps::make_surface_tension<2>(surface_tension_settings(scene), mats, scene.l0),
+              std::vector<Eigen::Vector2d>(p.size(), Eigen::Vector2d::Zero())};
+  const mps::ForceContext<2> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
+                                 sim.solver().lattice_lap(), scene.l0, 1e-3};
+  t.force->accelerate(ctx, t.acc);
+  return t;
+}
+
 }  // namespace
 
 TEST(SurfaceTensionGeometry, LensFractionAndInverse) {
@@ -85,12 +102,7 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
     auto scene = test::scene_from(j);
     Simulation<2> sim(scene);
     const auto& p = sim.solver().particles();
-    auto force = mps::make_surface_tension<2>(surface_tension_settings(scene), material_props(scene), scene.l0);
-    std::vector<Eigen::Vector2d> acc(p.size(), Eigen::Vector2d::Zero());
-    const auto mats = material_props(scene);
-    const mps::ForceContext<2> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
-                                   sim.solver().lattice_lap(), scene.l0, 1e-3};
-    force->accelerate(ctx, acc);
+    const auto [force, acc] = tension_now(scene, sim);
     const auto& state = model == "nomura2001" ? static_cast<mps::SurfaceTension_Nomura2001<2>*>(force.get())->state()
                                               : static_cast<mps::SurfaceTension_Brackbill1992<2>*>(force.get())->state();
     Eigen::Vector2d net = Eigen::Vector2d::Zero();
@@ -122,12 +134,7 @@ TEST(SurfaceTension, CsfForceOnARoundDropIntegratesToTheLaplaceForce) {
     auto scene = test::scene_from(test::drop_json(l0, R, sigma, 1.0, 0.05, "csf_brackbill1992"));
     Simulation<2> sim(scene);
     const auto& p = sim.solver().particles();
-    const auto mats = material_props(scene);
-    auto force = mps::make_surface_tension<2>(surface_tension_settings(scene), mats, scene.l0);
-    std::vector<Eigen::Vector2d> acc(p.size(), Eigen::Vector2d::Zero());
-    const mps::ForceContext<2> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
-                                   sim.solver().lattice_lap(), scene.l0, 1e-3};
-    force->accelerate(ctx, acc);
+    const auto acc = tension_now(scene, sim).acc;
     double inward = 0, tangential = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       if (p.type[i] != ParticleType::Fluid) continue;
