@@ -93,9 +93,10 @@ FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, doub
                                    bool cull_buried) {
   ensure_openvdb_initialized();
   const double R = radius / dx;  // voxel units
-  if (!(R >= 1.5 - 1e-9))
+  if (!(R >= kMinRadiusVoxels - 1e-9))
     throw std::invalid_argument(fmt::format("particle radius {:.3g} m is {:.2f} voxels; the level-set rasterizer needs "
-                                            ">= 1.5 voxels (smaller voxel or larger radius)", radius, R));
+                                            ">= {:g} voxels (smaller voxel or larger radius)", radius, R,
+                                            kMinRadiusVoxels));
   auto grid = FloatGrid::create(static_cast<float>(kRasterHalfWidth * dx));
   grid->setTransform(voxel_transform(dx));
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
@@ -156,7 +157,7 @@ FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& pts, doub
 
   SphereList list{&kept, radius};
   openvdb::tools::ParticlesToLevelSet<FloatGrid> raster(*grid);
-  raster.setRmin(1.5 - 1e-6);  // R was checked above; keep 1.5 exactly (1.4999999 in floating point) usable
+  raster.setRmin(kMinRadiusVoxels - 1e-6);  // R was checked above; keep 1.5 exactly (1.4999999 in floating point) usable
   raster.rasterizeSpheres(list, radius);
   raster.finalize(/*prune=*/true);
 

@@ -14,6 +14,8 @@ namespace mpsfx::surface {
 
 // Narrow-band half-width of every level set the layer produces, voxels (OpenVDB's recommended 3).
 inline constexpr int kHalfWidth = 3;
+// The smallest sphere radius, in voxels, ParticlesToLevelSet rasterizes (smaller ones it silently drops).
+inline constexpr double kMinRadiusVoxels = 1.5;
 
 struct RasterStats {
   std::size_t particles = 0;   // given
@@ -22,8 +24,8 @@ struct RasterStats {
 
 // Union of spheres of `radius` (m) around the points as a narrow-band level set of voxel size dx (m) and
 // half-width kHalfWidth. With cull_buried, particles buried deeper than their stencil are not rasterized; the
-// result is the same (tested). Throws std::invalid_argument if radius < 1.5 voxels (ParticlesToLevelSet would
-// silently drop every particle).
+// result is the same (tested). Throws std::invalid_argument if radius < kMinRadiusVoxels voxels (ParticlesToLevelSet
+// would silently drop every particle).
 FloatGrid::Ptr rasterize_particles(const std::vector<Eigen::Vector3f>& points, double radius, double dx,
                                    RasterStats* stats = nullptr, bool cull_buried = true);
 

@@ -20,6 +20,7 @@
 #include "sim/util/error.h"
 #include "sim/util/params.h"
 #include "sim/util/progress.h"
+#include "surface/levelset_particles.h"
 #include "surface/ply.h"
 #include "surface/reconstruct.h"
 #include "surface/solids.h"
@@ -101,14 +102,14 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
     if (!(*opt.voxel > 0 && *opt.voxel <= 4)) throw InputError("--voxel", fmt::format("{}", *opt.voxel), "must be in (0, 4] (a fraction of l0)");
     settings.voxel = *opt.voxel;
   }
-  // The level-set rasterizer needs spheres of at least 1.5 voxels: say so here, naming the setting, rather than
+  // The level-set rasterizer needs spheres of at least kMinRadiusVoxels: say so here, naming the setting, rather than
   // from inside the first frame.
-  if (settings.method == Method::LevelSet && settings.levelset.radius < 1.5 * settings.voxel) {
+  if (settings.method == Method::LevelSet && settings.levelset.radius < kMinRadiusVoxels * settings.voxel) {
     const std::string reason =
         fmt::format("the level-set spheres (radius {:g} l0) would span {:.2f} voxels of {:g} l0; the rasterizer needs "
-                    ">= 1.5 (a voxel of at most {:.3g} l0, or a larger surface.levelset.radius)",
+                    ">= {:g} (a voxel of at most {:.3g} l0, or a larger surface.levelset.radius)",
                     settings.levelset.radius, settings.levelset.radius / settings.voxel, settings.voxel,
-                    settings.levelset.radius / 1.5);
+                    kMinRadiusVoxels, settings.levelset.radius / kMinRadiusVoxels);
     if (opt.voxel) throw InputError("--voxel", fmt::format("{}", *opt.voxel), reason);
     throw InputError(scene.file(), "/surface/voxel", reason);
   }
