@@ -88,10 +88,12 @@ void NeighborGrid<D>::build(const std::vector<Vec>& x, double cell_size, const s
   for (std::size_t i = 0; i < n; ++i)
     if (keys[i] != UINT32_MAX) sorted_[fill[keys[i]]++] = static_cast<std::uint32_t>(i);
   // Positions in cell order: a neighbour search streams through them instead of gathering x[sorted_[s]].
-  xs_.resize(sorted_.size());
+  for (auto& a : xf_) a.resize(sorted_.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sorted_.size(), 4096), [&](const auto& r) {
-    for (std::size_t s = r.begin(); s != r.end(); ++s) xs_[s] = x[sorted_[s]];
+    for (std::size_t s = r.begin(); s != r.end(); ++s)
+      for (int k = 0; k < D; ++k) xf_[k][s] = static_cast<float>(x[sorted_[s]][k] - origin_[k]);
   });
+  extent_ = any ? (hi - origin_).maxCoeff() : 0.0;
 }
 
 template <int D>
@@ -99,29 +101,59 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
                                      NeighborList& out) const {
   const std::size_t n = x.size();
   const double r2 = radius * radius;
+  // The float test's error: each coordinate relative to origin_ is rounded once (half an ulp of extent_, at most
+  // 6e-8 extent_), so a float distance is within 2 sqrt(D) 6e-8 extent_ of the double one, plus the float
+  // arithmetic's few ulps of the radius. Candidates inside r - margin are neighbours, outside r + margin are not;
+  // the thin shell between is decided by the double test (a few candidates in 10^4).
+  const double margin = 4e-7 * extent_ + 1e-6 * radius;
+  const float in2 = static_cast<float>(std::max(radius - margin, 0.0) * std::max(radius - margin, 0.0));
+  const float out2 = static_cast<float>((radius + margin) * (radius + margin));
   out.offset.assign(n + 1, 0);
   // One pass: fixed blocks of particles fill their own buffers, which are then concatenated in block order.
   // Block boundaries do not depend on the thread count, so neither does the result.
   constexpr std::size_t kBlock = 512;
+  constexpr std::uint32_t kChunk = 64;
   const std::size_t nblocks = (n + kBlock - 1) / kBlock;
   std::vector<std::vector<std::uint32_t>> buf(nblocks);
   tbb::parallel_for(std::size_t(0), nblocks, [&](std::size_t b) {
     auto& local = buf[b];
     std::size_t used = 0;
+    alignas(32) std::int32_t verdict[kChunk];  // 2: inside, 1: within rounding of the radius, 0: outside
     for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
       if (!need[i] || !x[i].allFinite()) continue;
       const Vec xi = x[i];
+      float xif[D];
+      for (int k = 0; k < D; ++k) xif[k] = static_cast<float>(xi[k] - origin_[k]);
       const std::size_t before = used;
       for_each_neighbor_run(cell_of(xi), [&](std::int64_t first, std::int64_t last) {
         const std::uint32_t s0 = cell_start_[first], e = cell_start_[last + 1];
         if (local.size() < used + (e - s0)) local.resize(2 * (used + (e - s0)));
-        // Branch-free: every candidate is written, and kept by advancing past it when it is a neighbour (about
-        // one candidate in six is: the cube of 3^D cells around a ball of radius h).
         std::uint32_t* out_p = local.data() + used;
-        for (std::uint32_t q = s0; q != e; ++q) {
-          const std::uint32_t j = sorted_[q];
-          *out_p = j;
-          out_p += ((xs_[q] - xi).squaredNorm() < r2) & (j != i);
+        for (std::uint32_t c0 = s0; c0 < e; c0 += kChunk) {
+          const std::uint32_t len = std::min(kChunk, e - c0);
+          // Vectorised (no branches, no stores but the verdicts): the distance of each candidate in float.
+          const float* px = xf_[0].data() + c0;
+          const float* py = xf_[1].data() + c0;
+          const float* pz = D == 3 ? xf_[D - 1].data() + c0 : nullptr;
+          for (std::uint32_t q = 0; q < len; ++q) {
+            const float dx = px[q] - xif[0], dy = py[q] - xif[1];
+            float d2 = dx * dx + dy * dy;
+            if constexpr (D == 3) {
+              const float dz = pz[q] - xif[D - 1];
+              d2 += dz * dz;
+            }
+            verdict[q] = static_cast<std::int32_t>(d2 < in2) + static_cast<std::int32_t>(d2 < out2);
+          }
+          // Branch-free: every candidate is written, and kept by advancing past it when it is a neighbour (about
+          // one candidate in six is: the cube of 3^D cells around a ball of radius h).
+          for (std::uint32_t q = 0; q < len; ++q) {
+            const std::uint32_t j = sorted_[c0 + q];
+            *out_p = j;
+            bool keep = verdict[q] == 2;
+            if (verdict[q] == 1) [[unlikely]]
+              keep = (x[j] - xi).squaredNorm() < r2;
+            out_p += keep & (j != i);
+          }
         }
         used = static_cast<std::size_t>(out_p - local.data());
       });
@@ -168,7 +200,7 @@ std::vector<char> NeighborGrid<D>::mark_near(const std::vector<Vec>& x, const st
 
 template <int D>
 std::size_t NeighborGrid<D>::bytes() const {
-  return (cell_start_.capacity() + sorted_.capacity()) * sizeof(std::uint32_t) + xs_.capacity() * sizeof(Vec);
+  return (cell_start_.capacity() + sorted_.capacity()) * sizeof(std::uint32_t) + D * xf_[0].capacity() * sizeof(float);
 }
 
 template <int D>

@@ -2,6 +2,7 @@
 // Uniform-grid neighbour search. Cells have the size of the largest influence radius, so a particle's
 // neighbours lie in the 3^D cells around its own. Built by a counting sort, which is stable: particles inside a
 // cell keep ascending index order, so neighbour lists come out in the same order for any thread count.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -56,7 +57,11 @@ private:
   Eigen::Matrix<int, D, 1> dims_;
   std::vector<std::uint32_t> cell_start_;  // size cells + 1
   std::vector<std::uint32_t> sorted_;      // particle indices ordered by cell
-  std::vector<Vec> xs_;                    // their positions, in the same order
+  // Their positions relative to origin_, in the same order, one float array per axis: the search tests every
+  // candidate in float, several at a time, and only candidates within rounding of the radius in double
+  // (find_neighbors), so the lists are exactly those of a double-precision test.
+  std::array<std::vector<float>, D> xf_;
+  double extent_ = 0.0;  // largest |x - origin_| of a gridded particle (bounds the float rounding)
 };
 
 // Reference: O(N^2) search, for tests.

@@ -118,6 +118,39 @@ void check_neighbors(std::uint32_t seed) {
 TEST(NeighborGrid, EqualsBruteForce2D) { check_neighbors<2>(1); }
 TEST(NeighborGrid, EqualsBruteForce3D) { check_neighbors<3>(2); }
 
+// The search tests candidates in float and decides those within float rounding of the radius in double: pairs a
+// relative 1e-12 .. 1e-5 inside and outside the radius, far from the origin (where float rounding is coarsest),
+// must come out exactly as the double-precision brute force says.
+TEST(NeighborGrid, PairsWithinFloatRoundingOfTheRadiusAreDecidedInDouble) {
+  const double r = 0.0525;
+  std::vector<VecD<3>> x;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (const double rel : {1e-12, 1e-9, 1e-7, 1e-6, 1e-5})
+    for (const double sign : {-1.0, 1.0})
+      for (int k = 0; k < 40; ++k) {
+        const VecD<3> a(3.0 + 0.5 * U(rng), 5.0 + 0.5 * U(rng), 1.0 + 0.5 * U(rng));
+        const VecD<3> dir = VecD<3>(U(rng), U(rng), U(rng)).normalized();
+        x.push_back(a);
+        x.push_back(a + r * (1.0 + sign * rel) * dir);
+      }
+  std::vector<char> need(x.size(), 1);
+  NeighborGrid<3> grid;
+  grid.build(x, r);
+  NeighborList a, b;
+  grid.find_neighbors(x, need, r, a);
+  brute_force_neighbors<3>(x, need, r, b);
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::vector<std::uint32_t> sa(a.index.begin() + a.begin(i), a.index.begin() + a.end(i));
+    std::vector<std::uint32_t> sb(b.index.begin() + b.begin(i), b.index.begin() + b.end(i));
+    std::sort(sa.begin(), sa.end());
+    ASSERT_EQ(sa, sb) << "particle " << i;
+    inside += sa.size();
+  }
+  EXPECT_GT(inside, x.size() / 4);  // the pairs a hair inside the radius are there (and random others)
+}
+
 template <int D>
 void check_mark_near(std::uint32_t seed) {
   // mark_near: every particle within one cell size of a flagged one is marked (what the solver relies on: walls
@@ -142,8 +175,12 @@ void check_mark_near(std::uint32_t seed) {
       ASSERT_FALSE(near[i]) << i;
       continue;
     }
-    if (d <= h) ASSERT_TRUE(near[i]) << i << " at " << d;
-    if (d > 2.0 * std::sqrt(double(D)) * h) ASSERT_FALSE(near[i]) << i << " at " << d;
+    if (d <= h) {
+      ASSERT_TRUE(near[i]) << i << " at " << d;
+    }
+    if (d > 2.0 * std::sqrt(double(D)) * h) {
+      ASSERT_FALSE(near[i]) << i << " at " << d;
+    }
     marked += near[i] != 0;
   }
   EXPECT_GT(marked, x.size() / 20);
