@@ -54,9 +54,19 @@ std::size_t MpsSolver<D>::scratch_bytes() const {
 template <int D>
 double MpsSolver<D>::stable_dt() const {
   if (s_.dt_fixed > 0) return s_.dt_fixed;
-  double vmax = 0.0, numax = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    if (is_fluid(i)) vmax = std::max(vmax, p_.v[i].norm());
+  // Spray (a fluid particle whose list is empty: nothing within the lists' radius h when they were built, so only
+  // gravity moves it) may take the larger step spray_courant * l0 / |v|: it cannot come closer to another
+  // particle than h - (spray_courant + courant) l0 within the step, nor to another spray particle than
+  // h - 2 spray_courant l0; with h = 2.1 l0, 0.4 and 0.8 that leaves 0.9 l0 and 0.5 l0 (the collision distance).
+  // The bulk's step then does not follow the fastest few drops flung off a splash (docs/performance.md).
+  const bool spray_rule = s_.spray_courant > 0;
+  double vmax = 0.0, vspray = 0.0, numax = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (!is_fluid(i)) continue;
+    const double v = p_.v[i].norm();
+    if (spray_rule && i + 1 < nl_.offset.size() && nl_.count(i) == 0) vspray = std::max(vspray, v);
+    else vmax = std::max(vmax, v);
+  }
   for (const auto& m : mats_)
     if (!m.is_wall && m.density > 0) numax = std::max(numax, m.viscosity / m.density);
   double limit = std::numeric_limits<double>::infinity();
@@ -64,6 +74,7 @@ double MpsSolver<D>::stable_dt() const {
   double dt = s_.dt_max;
   vmax = std::max(vmax, s_.velocity_scale);
   if (vmax > 0) dt = std::min(dt, s_.courant * l0_ / vmax);
+  if (vspray > 0) dt = std::min(dt, s_.spray_courant * l0_ / vspray);
   if (numax > 0) dt = std::min(dt, s_.diffusion_number * l0_ * l0_ / numax);
   return std::min(dt, limit);
 }

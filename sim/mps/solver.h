@@ -35,6 +35,9 @@ struct SolverSettings {
   double neighbour_count_ratio = 0.85;
   double centroid_offset = 0.2;  // in units of l0
   double courant = 0.2;
+  // > 0: particles with no neighbour within the lists' radius (spray: nothing but gravity acts on them) take their
+  // own Courant number instead of `courant` (solver.cpp stable_dt); 0: every fluid particle takes `courant`.
+  double spray_courant = 0.0;
   // The Courant limit uses max(|v|max, velocity_scale): a fluid at rest must not take huge steps, since the
   // number-density error gravity builds up in one step grows with dt^2. Default: free-fall speed over the
   // fluid's initial height, sqrt(2 g H).

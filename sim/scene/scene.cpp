@@ -72,6 +72,7 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
   s.surface_aux = aux == "none" ? S::SurfaceAux::None
                   : aux == "centroid" ? S::SurfaceAux::Centroid : S::SurfaceAux::NeighbourCount;
   s.courant = p.number("courant", 0.2, Range{0.0, 1.0, true, false});
+  s.spray_courant = p.number("spray_courant", 0.0, Range::closed(0, 1));
   s.velocity_scale = p.number("velocity_scale", std::sqrt(2.0 * g * fluid_height), Range::non_negative());
   s.diffusion_number = p.number("diffusion_number", 0.2, Range{0.0, 0.5, true, false});
   s.dt_max = p.number("dt_max", 0.01, Range::positive());

@@ -45,6 +45,52 @@ TEST(Stability, AdaptiveStepStaysStable) {
   EXPECT_LT(vmax, 2.0 * std::sqrt(2 * 9.81 * 0.2));  // bounded by the free-fall speed of the column
 }
 
+// spray_courant: a drop with nothing within the lists' radius h (3.1 l0 here) takes its own Courant number, so it
+// does not set the step of the resting water; and it cannot land closer to the water than
+// h - (spray_courant + courant) l0 = 2.1 l0 in the step in which it arrives.
+TEST(Stability, SprayTakesItsOwnCourantNumberAndLandsNoCloserThanTheRuleAllows) {
+  auto scene_json = [](double spray) {
+    auto j = test::hydrostatic_json(2, 0.01, 0.1, 0.1);
+    j["name"] = "spray";
+    j["walls"][0]["max"] = {0.6, 0.2};
+    j["domain"]["max"] = {0.7, 0.3};
+    // One particle at (0.405, 0.055), flying at the water's right face at 10 m/s.
+    j["fluid"].push_back({{"material", "water"}, {"box", {{"min", {0.4, 0.05}}, {"max", {0.4101, 0.0601}}}},
+                          {"velocity", {-10.0, 0.0}}});
+    j["solver"]["spray_courant"] = spray;
+    return j;
+  };
+  const double l0 = 0.01, courant = 0.2, v = 10.0;
+  for (const double spray : {0.0, 0.8}) {
+    Simulation<2> sim(test::scene_from(scene_json(spray)));
+    auto& s = sim.solver();
+    const auto& p = s.particles();
+    std::size_t drop = p.size();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid && p.x[i][0] > 0.3) { ASSERT_EQ(drop, p.size()) << "one drop"; drop = i; }
+    ASSERT_LT(drop, p.size());
+    const std::uint32_t id = p.id[drop];
+    // The resting water alone would take courant l0 / sqrt(2 g H) = 1.4 ms (velocity_scale); the drop decides.
+    EXPECT_NEAR(s.stable_dt(), (spray > 0 ? spray : courant) * l0 / v, 1e-12) << "spray_courant " << spray;
+    long steps = 0;
+    double first_contact = -1;  // the drop's distance to the nearest particle when one is first within h
+    while (s.time() < 0.035) {
+      s.step(s.stable_dt());
+      ++steps;
+      std::size_t k = 0;
+      while (p.id[k] != id) ++k;  // particles are reordered every few steps
+      double dmin = 1e9;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (i != k) dmin = std::min(dmin, (p.x[i] - p.x[k]).norm());
+      if (first_contact < 0 && dmin < 3.1 * l0) first_contact = dmin;
+    }
+    std::printf("spray_courant %.1f: %ld steps to 0.035 s; nearest particle %.2f l0 when first within h\n", spray,
+                steps, first_contact / l0);
+    ASSERT_GT(first_contact, 0) << "the drop reached the water";
+    EXPECT_GE(first_contact, (3.1 - (spray > 0 ? spray : courant) - courant) * l0 - 1e-9);
+  }
+}
+
 TEST(Stability, ClusterWithoutAFreeSurfaceIsPinnedOnceAndStaysAtRest) {
   // Water inside a block of air, far from every wall, no gravity: gas is never a Dirichlet row and the water,
   // surrounded by gas, never reads as a free surface, so with no compressibility term the pressure Poisson matrix
