@@ -58,9 +58,11 @@ T laplacian(std::size_t i, const std::vector<VecD<D>>& x, const std::vector<T>& 
 }
 
 // Gradient with the neighbourhood minimum subtracted (Koshizuka & Oka 1996): only repulsive pair forces.
+// pair_w: the weights w(r_ij) of nl's entries at these positions for this re, when the caller has them (the
+// solver keeps those of its number density); nullptr computes them. Same result either way.
 template <int D, class Use>
 VecD<D> gradient_min(std::size_t i, const std::vector<VecD<D>>& x, const std::vector<double>& phi,
-                     const NeighborList& nl, double re, double n0, Use use) {
+                     const NeighborList& nl, double re, double n0, Use use, const double* pair_w = nullptr) {
   double pmin = phi[i];
   for (auto k = nl.begin(i); k < nl.end(i); ++k) {
     const auto j = nl.index[k];
@@ -72,7 +74,7 @@ VecD<D> gradient_min(std::size_t i, const std::vector<VecD<D>>& x, const std::ve
     if (!use(j)) continue;
     const VecD<D> d = x[j] - x[i];
     const double r2 = d.squaredNorm();
-    const double w = weight(std::sqrt(r2), re);
+    const double w = pair_w ? pair_w[k] : weight(std::sqrt(r2), re);
     if (w > 0.0) g += ((phi[j] - pmin) * w / r2) * d;
   }
   return (double(D) / n0) * g;

@@ -201,9 +201,21 @@ void MpsSolver<D>::collisions(double dt) {
 
 template <int D>
 void MpsSolver<D>::compute_number_density() {
+  // number_density() with the pairs' weights kept: the PPE matrix and the pressure gradient use the same positions
+  // and, where their radius is re too, the same weights (a square root and a division per pair each).
   const double re = cn_.re;
+  pair_w_.resize(nl_.index.size());
+  const Vec* x = p_.x.data();
+  const std::uint32_t* nidx = nl_.index.data();
+  double* w = pair_w_.data();
   parallel_over(p_.size(), [&](std::size_t i) {
-    p_.n[i] = need_[i] ? number_density<D>(i, p_.x, nl_, re, [](auto) { return true; }) : 0.0;
+    double s = 0.0;
+    if (need_[i])
+      for (auto k = nl_.begin(i); k < nl_.end(i); ++k) {
+        w[k] = weight((x[nidx[k]] - x[i]).norm(), re);
+        s += w[k];
+      }
+    p_.n[i] = s;
   });
 }
 
@@ -339,6 +351,10 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   x_.resize(static_cast<Eigen::Index>(m));
   const double alpha = s_.compressibility / (dt * dt);
   const bool mixed = s_.source == SolverSettings::Source::TanakaMasunaga2010;
+  // The standard Laplacian's coefficient is scale * w(r) for its own radius: the number density's weights when the
+  // radii agree (3D by default), bit for bit.
+  const bool lap_from_w = lap_ppe_.kind == LaplacianCoeff::Kind::KoshizukaOka1996 && lap_ppe_.re == cn_.re &&
+                          pair_w_.size() == nl_.index.size();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 256), [&](const auto& range) {
     for (std::size_t r = range.begin(); r != range.end(); ++r) {
       const auto i = row_particle_[r];
@@ -353,7 +369,8 @@ void MpsSolver<D>::assemble_ppe(double dt) {
         if (type[j] == ParticleType::DummyWall) continue;
         const double r2 = (x[j] - xi).squaredNorm();
         if (r2 >= re2) continue;
-        const double c = lap_ppe_(std::sqrt(r2)) / (uniform_rho ? rho_ref : pair_rho(i, j));
+        const double lap = lap_from_w ? lap_ppe_.scale * pair_w_[k] : lap_ppe_(std::sqrt(r2));
+        const double c = lap / (uniform_rho ? rho_ref : pair_rho(i, j));
         diag += c;
         if (unk[j] >= 0) { ip[len] = unk[j]; vp[len] = -c; ++len; }
       }
@@ -405,6 +422,7 @@ void MpsSolver<D>::correct(double dt) {
     correct_projection(dt);
     return;
   }
+  const double* gradient_w = cg_.re == cn_.re && pair_w_.size() == nl_.index.size() ? pair_w_.data() : nullptr;
   dv_.assign(p_.size(), Vec::Zero());
   parallel_over(p_.size(), [&](std::size_t i) {
     if (!is_fluid(i)) return;
@@ -412,7 +430,8 @@ void MpsSolver<D>::correct(double dt) {
       dv_[i] = -dt * two_phase_gradient<D>(i, p_, rho_s_, nl_, cg_.re, cg_.n0);
       return;
     }
-    const Vec g = gradient_min<D>(i, p_.x, p_.p, nl_, cg_.re, cg_.n0, [&](auto j) { return has_pressure(j); });
+    const Vec g = gradient_min<D>(i, p_.x, p_.p, nl_, cg_.re, cg_.n0, [&](auto j) { return has_pressure(j); },
+                                  gradient_w);
     dv_[i] = -(dt / rho(i)) * g;
   });
   parallel_over(p_.size(), [&](std::size_t i) {

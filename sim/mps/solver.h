@@ -234,6 +234,7 @@ private:
   // Scratch state (rebuilt every step).
   NeighborGrid<D> grid_;
   NeighborList nl_;
+  std::vector<double> pair_w_;  // w(r_ij) of nl_'s entries for the number-density radius, until positions change
   std::vector<char> need_;      // has a neighbour list: fluid, and walls near fluid
   std::vector<char> surface_;   // Dirichlet p = 0
   std::vector<char> exposed_;   // free-surface test (surface_ plus exempted gas particles)
