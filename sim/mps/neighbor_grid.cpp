@@ -5,6 +5,9 @@
 #include <stdexcept>
 
 #include <tbb/parallel_for.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace mpsfx::mps {
 
@@ -88,7 +91,7 @@ void NeighborGrid<D>::build(const std::vector<Vec>& x, double cell_size, const s
   for (std::size_t i = 0; i < n; ++i)
     if (keys[i] != UINT32_MAX) sorted_[fill[keys[i]]++] = static_cast<std::uint32_t>(i);
   // Positions in cell order: a neighbour search streams through them instead of gathering x[sorted_[s]].
-  for (auto& a : xf_) a.resize(sorted_.size());
+  for (auto& a : xf_) a.assign(sorted_.size() + 4, 0.0f);  // + 4: the search's four-wide loads may overrun a run
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sorted_.size(), 4096), [&](const auto& r) {
     for (std::size_t s = r.begin(); s != r.end(); ++s)
       for (int k = 0; k < D; ++k) xf_[k][s] = static_cast<float>(x[sorted_[s]][k] - origin_[k]);
@@ -112,13 +115,11 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
   // One pass: fixed blocks of particles fill their own buffers, which are then concatenated in block order.
   // Block boundaries do not depend on the thread count, so neither does the result.
   constexpr std::size_t kBlock = 512;
-  constexpr std::uint32_t kChunk = 64;
   const std::size_t nblocks = (n + kBlock - 1) / kBlock;
   std::vector<std::vector<std::uint32_t>> buf(nblocks);
   tbb::parallel_for(std::size_t(0), nblocks, [&](std::size_t b) {
     auto& local = buf[b];
     std::size_t used = 0;
-    alignas(32) std::int32_t verdict[kChunk];  // 2: inside, 1: within rounding of the radius, 0: outside
     for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
       if (!need[i] || !x[i].allFinite()) continue;
       const Vec xi = x[i];
@@ -129,6 +130,40 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
         const std::uint32_t s0 = cell_start_[first], e = cell_start_[last + 1];
         if (local.size() < used + (e - s0)) local.resize(2 * (used + (e - s0)));
         std::uint32_t* out_p = local.data() + used;
+#if defined(__SSE2__)
+        // Four candidates at a time: their float distances, two compares, and the lanes that pass as bit masks; the
+        // kept ones are written in candidate order (the same lists as the scalar loop below). The loads may read up
+        // to three floats past the run (build() pads the arrays); those lanes are masked off.
+        const __m128 vin = _mm_set1_ps(in2), vout = _mm_set1_ps(out2);
+        const __m128 cx = _mm_set1_ps(xif[0]), cy = _mm_set1_ps(xif[1]), cz = _mm_set1_ps(xif[D - 1]);
+        const float* px = xf_[0].data();
+        const float* py = xf_[1].data();
+        const float* pz = xf_[D - 1].data();
+        for (std::uint32_t q = s0; q < e; q += 4) {
+          const __m128 dx = _mm_sub_ps(_mm_loadu_ps(px + q), cx), dy = _mm_sub_ps(_mm_loadu_ps(py + q), cy);
+          __m128 d2 = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy));
+          if constexpr (D == 3) {
+            const __m128 dz = _mm_sub_ps(_mm_loadu_ps(pz + q), cz);
+            d2 = _mm_add_ps(d2, _mm_mul_ps(dz, dz));
+          }
+          const unsigned live = e - q >= 4 ? 0xFu : (1u << (e - q)) - 1u;
+          unsigned in = static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(d2, vin))) & live;
+          unsigned border = static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(d2, vout))) & live & ~in;
+          while (border) [[unlikely]] {
+            const int b = __builtin_ctz(border);
+            if ((x[sorted_[q + b]] - xi).squaredNorm() < r2) in |= 1u << b;
+            border &= border - 1;
+          }
+          while (in) {
+            const std::uint32_t j = sorted_[q + __builtin_ctz(in)];
+            *out_p = j;
+            out_p += j != i;
+            in &= in - 1;
+          }
+        }
+#else
+        constexpr std::uint32_t kChunk = 64;
+        std::int32_t verdict[kChunk];  // 2: inside, 1: within rounding of the radius, 0: outside
         for (std::uint32_t c0 = s0; c0 < e; c0 += kChunk) {
           const std::uint32_t len = std::min(kChunk, e - c0);
           // Vectorised (no branches, no stores but the verdicts): the distance of each candidate in float.
@@ -155,6 +190,7 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
             out_p += keep & (j != i);
           }
         }
+#endif
         used = static_cast<std::size_t>(out_p - local.data());
       });
       out.offset[i + 1] = static_cast<std::uint32_t>(used - before);
