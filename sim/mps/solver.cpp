@@ -84,7 +84,10 @@ double MpsSolver<D>::stable_dt() const {
 template <int D>
 void MpsSolver<D>::explicit_step(double dt) {
   const double re2 = cl_.re * cl_.re;
-  dv_.assign(p_.size(), Vec::Zero());
+  // Every fluid particle's entry is written below and only those are read: no need to clear the ~200k walls'
+  // entries of a big tank (four such passes a step were 2 % of a 64k step). Forces may add to any entry.
+  if (forces_.empty()) dv_.resize(p_.size());
+  else dv_.assign(p_.size(), Vec::Zero());
   parallel_over(p_.size(), [&](std::size_t i) {
     if (!is_fluid(i)) return;
     const double mu_i = mu(i);
@@ -174,7 +177,7 @@ template <int D>
 void MpsSolver<D>::collisions(double dt) {
   if (s_.collision_distance <= 0) return;
   const double dc = s_.collision_distance * l0_, dc2 = dc * dc;
-  dv_.assign(p_.size(), Vec::Zero());
+  dv_.resize(p_.size());  // each fluid entry is written, only those are read
   parallel_over(p_.size(), [&](std::size_t i) {
     if (!is_fluid(i)) return;
     const double mi = rho(i);
@@ -423,7 +426,7 @@ void MpsSolver<D>::correct(double dt) {
     return;
   }
   const double* gradient_w = cg_.re == cn_.re && pair_w_.size() == nl_.index.size() ? pair_w_.data() : nullptr;
-  dv_.assign(p_.size(), Vec::Zero());
+  dv_.resize(p_.size());  // each fluid entry is written, only those are read
   parallel_over(p_.size(), [&](std::size_t i) {
     if (!is_fluid(i)) return;
     if (multi_density_ && s_.ppe_density == SolverSettings::PpeDensity::PairMean) {
