@@ -92,27 +92,33 @@ std::vector<VecD<D>> random_points(std::uint32_t seed) {
   return x;
 }
 
+// The grid's lists for radius r equal the brute force's (as sets per particle); returns the number of pairs.
 template <int D>
-void check_neighbors(std::uint32_t seed) {
-  const std::vector<VecD<D>> x = random_points<D>(seed);
-  std::vector<char> need(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) need[i] = (i % 3) != 0;
-  const double r = 0.07;
+std::size_t expect_lists_equal_brute_force(const std::vector<VecD<D>>& x, const std::vector<char>& need, double r) {
   NeighborGrid<D> grid;
   grid.build(x, r);
   NeighborList a, b;
   grid.find_neighbors(x, need, r, a);
   brute_force_neighbors<D>(x, need, r, b);
-  ASSERT_EQ(a.offset, b.offset);
+  EXPECT_EQ(a.offset, b.offset);
   std::size_t pairs = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     std::vector<std::uint32_t> sa(a.index.begin() + a.begin(i), a.index.begin() + a.end(i));
     std::vector<std::uint32_t> sb(b.index.begin() + b.begin(i), b.index.begin() + b.end(i));
     std::sort(sa.begin(), sa.end());
-    ASSERT_EQ(sa, sb) << "particle " << i;
+    EXPECT_EQ(sa, sb) << "particle " << i;
+    if (sa != sb) break;
     pairs += sa.size();
   }
-  EXPECT_GT(pairs, x.size());  // the test is not vacuous
+  return pairs;
+}
+
+template <int D>
+void check_neighbors(std::uint32_t seed) {
+  const std::vector<VecD<D>> x = random_points<D>(seed);
+  std::vector<char> need(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) need[i] = (i % 3) != 0;
+  EXPECT_GT(expect_lists_equal_brute_force<D>(x, need, 0.07), x.size());  // the test is not vacuous
 }
 
 TEST(NeighborGrid, EqualsBruteForce2D) { check_neighbors<2>(1); }
@@ -135,19 +141,7 @@ TEST(NeighborGrid, PairsWithinFloatRoundingOfTheRadiusAreDecidedInDouble) {
         x.push_back(a + r * (1.0 + sign * rel) * dir);
       }
   std::vector<char> need(x.size(), 1);
-  NeighborGrid<3> grid;
-  grid.build(x, r);
-  NeighborList a, b;
-  grid.find_neighbors(x, need, r, a);
-  brute_force_neighbors<3>(x, need, r, b);
-  std::size_t inside = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    std::vector<std::uint32_t> sa(a.index.begin() + a.begin(i), a.index.begin() + a.end(i));
-    std::vector<std::uint32_t> sb(b.index.begin() + b.begin(i), b.index.begin() + b.end(i));
-    std::sort(sa.begin(), sa.end());
-    ASSERT_EQ(sa, sb) << "particle " << i;
-    inside += sa.size();
-  }
+  const std::size_t inside = expect_lists_equal_brute_force<3>(x, need, r);
   EXPECT_GT(inside, x.size() / 4);  // the pairs a hair inside the radius are there (and random others)
 }
 
