@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include "sim/mps/two_phase.h"
 #include "sim/util/error.h"
@@ -22,6 +23,19 @@ void parallel_over(std::size_t n, F&& f, std::size_t grain = 1024) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
   });
+}
+
+// join(acc, f(i)) over i < n, in fixed blocks joined in a fixed tree: the same result for any thread count (also
+// for sums of doubles). For the per-step scans over every particle, which a big tank's walls make long.
+template <class T, class F, class Join>
+T reduce_over(std::size_t n, T init, F&& f, Join&& join) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, n, 8192), init,
+      [&](const tbb::blocked_range<std::size_t>& r, T acc) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) acc = join(acc, f(i));
+        return acc;
+      },
+      join);
 }
 }  // namespace
 
@@ -60,20 +74,24 @@ double MpsSolver<D>::stable_dt() const {
   // h - 2 spray_courant l0; with h = 2.1 l0, 0.4 and 0.8 that leaves 0.9 l0 and 0.5 l0 (the collision distance).
   // The bulk's step then does not follow the fastest few drops flung off a splash (docs/performance.md).
   const bool spray_rule = s_.spray_courant > 0;
-  double vmax = 0.0, vspray = 0.0, numax = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (!is_fluid(i)) continue;
-    const double v = p_.v[i].norm();
-    if (spray_rule && i + 1 < nl_.offset.size() && nl_.count(i) == 0) vspray = std::max(vspray, v);
-    else vmax = std::max(vmax, v);
-  }
+  using Speeds = std::pair<double, double>;  // (bulk, spray) largest |v|
+  const auto [vmax, vspray] = reduce_over(
+      p_.size(), Speeds{0.0, 0.0},
+      [&](std::size_t i) {
+        if (!is_fluid(i)) return Speeds{0.0, 0.0};
+        const double v = p_.v[i].norm();
+        const bool spray = spray_rule && i + 1 < nl_.offset.size() && nl_.count(i) == 0;
+        return spray ? Speeds{0.0, v} : Speeds{v, 0.0};
+      },
+      [](Speeds a, Speeds b) { return Speeds{std::max(a.first, b.first), std::max(a.second, b.second)}; });
+  double numax = 0.0;
   for (const auto& m : mats_)
     if (!m.is_wall && m.density > 0) numax = std::max(numax, m.viscosity / m.density);
   double limit = std::numeric_limits<double>::infinity();
   for (const auto& f : forces_) limit = std::min(limit, f->max_dt(p_, l0_));
   double dt = s_.dt_max;
-  vmax = std::max(vmax, s_.velocity_scale);
-  if (vmax > 0) dt = std::min(dt, s_.courant * l0_ / vmax);
+  const double vbulk = std::max(vmax, s_.velocity_scale);
+  if (vbulk > 0) dt = std::min(dt, s_.courant * l0_ / vbulk);
   if (vspray > 0) dt = std::min(dt, s_.spray_courant * l0_ / vspray);
   if (numax > 0) dt = std::min(dt, s_.diffusion_number * l0_ * l0_ / numax);
   return std::min(dt, limit);
@@ -514,6 +532,15 @@ std::size_t MpsSolver<D>::apply_wall_guards() {
 
 template <int D>
 void MpsSolver<D>::check(double dt) const {
+  // A parallel scan first: almost every step has nothing to report.
+  const bool any_bad = reduce_over(
+      p_.size(), false,
+      [&](std::size_t i) {
+        return is_fluid(i) && (!p_.x[i].allFinite() || !p_.v[i].allFinite() || !std::isfinite(p_.p[i]) ||
+                               p_.v[i].norm() > s_.max_velocity);
+      },
+      [](bool a, bool b) { return a || b; });
+  if (!any_bad) return;
   std::vector<std::size_t> bad;
   std::string what;
   for (std::size_t i = 0; i < p_.size() && bad.size() < 5; ++i) {
@@ -543,9 +570,9 @@ void MpsSolver<D>::check(double dt) const {
 
 template <int D>
 double MpsSolver<D>::kinetic_energy() const {
-  double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    if (is_fluid(i)) e += 0.5 * rho(i) * p_.v[i].squaredNorm();
+  const double e = reduce_over(
+      p_.size(), 0.0, [&](std::size_t i) { return is_fluid(i) ? 0.5 * rho(i) * p_.v[i].squaredNorm() : 0.0; },
+      std::plus<double>());
   return e * std::pow(l0_, D);
 }
 
@@ -596,11 +623,30 @@ StepStats MpsSolver<D>::step(double dt) {
   check(dt);
   st.t_correct = since(t);
 
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (is_fluid(i)) { ++st.fluid; st.vmax = std::max(st.vmax, p_.v[i].norm()); }
-    else if (need_[i]) ++st.active_walls;
-    if (need_[i] && surface_[i]) ++st.surface;
-  }
+  struct Counts {
+    std::size_t fluid = 0, walls = 0, surface = 0;
+    double vmax = 0.0;
+  };
+  const Counts c = reduce_over(
+      p_.size(), Counts{},
+      [&](std::size_t i) {
+        Counts k;
+        if (is_fluid(i)) { k.fluid = 1; k.vmax = p_.v[i].norm(); }
+        else if (need_[i]) k.walls = 1;
+        k.surface = need_[i] && surface_[i];
+        return k;
+      },
+      [](Counts a, const Counts& b) {
+        a.fluid += b.fluid;
+        a.walls += b.walls;
+        a.surface += b.surface;
+        a.vmax = std::max(a.vmax, b.vmax);
+        return a;
+      });
+  st.fluid = c.fluid;
+  st.active_walls = c.walls;
+  st.surface = c.surface;
+  st.vmax = c.vmax;
   if (removed_step_ > 0 && removed_step_ * 10 > st.fluid + removed_step_)
     throw DivergenceError(fmt::format("step {}, t = {:.6g} s: {} of {} fluid particles left the domain in one step",
                                       steps_ + 1, time_ + dt, removed_step_, st.fluid + removed_step_));
