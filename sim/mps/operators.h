@@ -33,13 +33,17 @@ struct LaplacianCoeff {
   }
 };
 
+// pair_w: where given, receives w(r_ij) of each of i's entries in nl (0 for those use() leaves out), indexed like
+// nl.index, for the passes that need the same weights at the same positions.
 template <int D, class Use>
-double number_density(std::size_t i, const std::vector<VecD<D>>& x, const NeighborList& nl, double re, Use use) {
+double number_density(std::size_t i, const std::vector<VecD<D>>& x, const NeighborList& nl, double re, Use use,
+                      double* pair_w = nullptr) {
   double s = 0.0;
   for (auto k = nl.begin(i); k < nl.end(i); ++k) {
     const auto j = nl.index[k];
-    if (!use(j)) continue;
-    s += weight((x[j] - x[i]).norm(), re);
+    const double w = use(j) ? weight((x[j] - x[i]).norm(), re) : 0.0;
+    if (pair_w) pair_w[k] = w;
+    s += w;
   }
   return s;
 }

@@ -103,7 +103,7 @@ template <int D>
 void MpsSolver<D>::explicit_step(double dt) {
   const double re2 = cl_.re * cl_.re;
   // Every fluid particle's entry is written below and only those are read: no need to clear the ~200k walls'
-  // entries of a big tank (four such passes a step were 2 % of a 64k step). Forces may add to any entry.
+  // entries of a big tank (three such passes a step were 2 % of a 64k step). Forces may add to any entry.
   if (forces_.empty()) dv_.resize(p_.size());
   else dv_.assign(p_.size(), Vec::Zero());
   parallel_over(p_.size(), [&](std::size_t i) {
@@ -226,17 +226,8 @@ void MpsSolver<D>::compute_number_density() {
   // and, where their radius is re too, the same weights (a square root and a division per pair each).
   const double re = cn_.re;
   pair_w_.resize(nl_.index.size());
-  const Vec* x = p_.x.data();
-  const std::uint32_t* nidx = nl_.index.data();
-  double* w = pair_w_.data();
   parallel_over(p_.size(), [&](std::size_t i) {
-    double s = 0.0;
-    if (need_[i])
-      for (auto k = nl_.begin(i); k < nl_.end(i); ++k) {
-        w[k] = weight((x[nidx[k]] - x[i]).norm(), re);
-        s += w[k];
-      }
-    p_.n[i] = s;
+    p_.n[i] = need_[i] ? number_density<D>(i, p_.x, nl_, re, [](auto) { return true; }, pair_w_.data()) : 0.0;
   });
 }
 
