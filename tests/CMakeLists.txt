@@ -34,3 +34,14 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt)
   add_subdirectory(app)  # end-to-end tests of the mpsfx executable
 endif()
+
+# The neighbour search's portable loop, built from the same source without its SSE2 path (x86 builds never use it
+# otherwise). Its own executable: it links that one source file, not mpsfx_sim.
+add_executable(tests_neighbor_scalar ${CMAKE_CURRENT_SOURCE_DIR}/sim/scalar/test_neighbor_scalar.cpp
+                                     ${PROJECT_SOURCE_DIR}/sim/mps/neighbor_grid.cpp)
+target_compile_definitions(tests_neighbor_scalar PRIVATE MPSFX_SCALAR_NEIGHBOR_SEARCH)
+target_compile_options(tests_neighbor_scalar PRIVATE -O3)
+target_include_directories(tests_neighbor_scalar PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/sim)
+target_link_libraries(tests_neighbor_scalar PRIVATE Eigen3::Eigen TBB::tbb GTest::gtest_main)
+gtest_discover_tests(tests_neighbor_scalar DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     PROPERTIES LABELS sim TIMEOUT 600)

@@ -5,7 +5,9 @@
 #include <stdexcept>
 
 #include <tbb/parallel_for.h>
-#if defined(__SSE2__)
+// MPSFX_SCALAR_NEIGHBOR_SEARCH: build the portable loop even where SSE2 is there (tests_neighbor_scalar checks it).
+#if defined(__SSE2__) && !defined(MPSFX_SCALAR_NEIGHBOR_SEARCH)
+#define MPSFX_NEIGHBOR_SSE2 1
 #include <emmintrin.h>
 #endif
 
@@ -130,7 +132,7 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
         const std::uint32_t s0 = cell_start_[first], e = cell_start_[last + 1];
         if (local.size() < used + (e - s0)) local.resize(2 * (used + (e - s0)));
         std::uint32_t* out_p = local.data() + used;
-#if defined(__SSE2__)
+#if defined(MPSFX_NEIGHBOR_SSE2)
         // Four candidates at a time: their float distances, two compares, and the lanes that pass as bit masks; the
         // kept ones are written in candidate order (the same lists as the scalar loop below). The loads may read up
         // to three floats past the run (build() pads the arrays); those lanes are masked off.

@@ -6,6 +6,7 @@
 #include "sim/mps/kernel.h"
 #include "sim/mps/neighbor_grid.h"
 #include "sim/mps/operators.h"
+#include "neighbor_checks.h"
 
 using namespace mpsfx::mps;
 
@@ -82,75 +83,16 @@ TEST(Operators, ExactOnLattice2D) { check_operators<2>(2.1); check_operators<2>(
 TEST(Operators, ExactOnLattice3D) { check_operators<3>(2.1); check_operators<3>(3.1); }
 
 // Uniform random points in [0, 2] x [0, 1]^(D-1): 3000 in 2D, 4000 in 3D.
-template <int D>
-std::vector<VecD<D>> random_points(std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<VecD<D>> x(D == 2 ? 3000 : 4000);
-  for (auto& p : x)
-    for (int k = 0; k < D; ++k) p[k] = U(rng) * (k == 0 ? 2.0 : 1.0);
-  return x;
-}
-
-// The grid's lists for radius r equal the brute force's (as sets per particle); returns the number of pairs.
-template <int D>
-std::size_t expect_lists_equal_brute_force(const std::vector<VecD<D>>& x, const std::vector<char>& need, double r) {
-  NeighborGrid<D> grid;
-  grid.build(x, r);
-  NeighborList a, b;
-  grid.find_neighbors(x, need, r, a);
-  brute_force_neighbors<D>(x, need, r, b);
-  EXPECT_EQ(a.offset, b.offset);
-  std::size_t pairs = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    std::vector<std::uint32_t> sa(a.index.begin() + a.begin(i), a.index.begin() + a.end(i));
-    std::vector<std::uint32_t> sb(b.index.begin() + b.begin(i), b.index.begin() + b.end(i));
-    std::sort(sa.begin(), sa.end());
-    EXPECT_EQ(sa, sb) << "particle " << i;
-    if (sa != sb) break;
-    pairs += sa.size();
-  }
-  return pairs;
-}
-
-template <int D>
-void check_neighbors(std::uint32_t seed) {
-  const std::vector<VecD<D>> x = random_points<D>(seed);
-  std::vector<char> need(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) need[i] = (i % 3) != 0;
-  EXPECT_GT(expect_lists_equal_brute_force<D>(x, need, 0.07), x.size());  // the test is not vacuous
-}
-
-TEST(NeighborGrid, EqualsBruteForce2D) { check_neighbors<2>(1); }
-TEST(NeighborGrid, EqualsBruteForce3D) { check_neighbors<3>(2); }
-
-// The search tests candidates in float and decides those within float rounding of the radius in double: pairs a
-// relative 1e-12 .. 1e-5 inside and outside the radius, far from the origin (where float rounding is coarsest),
-// must come out exactly as the double-precision brute force says.
-TEST(NeighborGrid, PairsWithinFloatRoundingOfTheRadiusAreDecidedInDouble) {
-  const double r = 0.0525;
-  std::vector<VecD<3>> x;
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
-  for (const double rel : {1e-12, 1e-9, 1e-7, 1e-6, 1e-5})
-    for (const double sign : {-1.0, 1.0})
-      for (int k = 0; k < 40; ++k) {
-        const VecD<3> a(3.0 + 0.5 * U(rng), 5.0 + 0.5 * U(rng), 1.0 + 0.5 * U(rng));
-        const VecD<3> dir = VecD<3>(U(rng), U(rng), U(rng)).normalized();
-        x.push_back(a);
-        x.push_back(a + r * (1.0 + sign * rel) * dir);
-      }
-  std::vector<char> need(x.size(), 1);
-  const std::size_t inside = expect_lists_equal_brute_force<3>(x, need, r);
-  EXPECT_GT(inside, x.size() / 4);  // the pairs a hair inside the radius are there (and random others)
-}
+TEST(NeighborGrid, EqualsBruteForce2D) { mpsfx::test::check_neighbors<2>(1); }
+TEST(NeighborGrid, EqualsBruteForce3D) { mpsfx::test::check_neighbors<3>(2); }
+TEST(NeighborGrid, PairsWithinFloatRoundingOfTheRadiusAreDecidedInDouble) { mpsfx::test::check_pairs_at_the_radius(); }
 
 template <int D>
 void check_mark_near(std::uint32_t seed) {
   // mark_near: every particle within one cell size of a flagged one is marked (what the solver relies on: walls
   // within r_e of the fluid get neighbour lists), none is marked beyond two cell diagonals (the 3^D cells around
   // it), particles left out of the grid never are; and some are marked, some not.
-  const std::vector<VecD<D>> x = random_points<D>(seed);
+  const std::vector<VecD<D>> x = mpsfx::test::random_points<D>(seed);
   std::vector<char> flag(x.size(), 0), include(x.size(), 1);
   for (std::size_t i = 0; i < x.size(); ++i) {
     flag[i] = x[i][0] < 0.3 && (i % 5) == 0;
