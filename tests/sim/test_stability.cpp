@@ -3,6 +3,7 @@
 // step must stay stable. Also: bad scene input is rejected with file, JSON path and reason.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "scene_fixtures.h"
@@ -61,6 +62,7 @@ TEST(Stability, SprayTakesItsOwnCourantNumberAndLandsNoCloserThanTheRuleAllows) 
     return j;
   };
   const double l0 = 0.01, courant = 0.2, v = 10.0;
+  long steps_off = 0;
   for (const double spray : {0.0, 0.8}) {
     Simulation<2> sim(test::scene_from(scene_json(spray)));
     auto& s = sim.solver();
@@ -77,8 +79,9 @@ TEST(Stability, SprayTakesItsOwnCourantNumberAndLandsNoCloserThanTheRuleAllows) 
     while (s.time() < 0.035) {
       s.step(s.stable_dt());
       ++steps;
-      std::size_t k = 0;
-      while (p.id[k] != id) ++k;  // particles are reordered every few steps
+      // Particles are reordered every few steps.
+      const std::size_t k = static_cast<std::size_t>(std::find(p.id.begin(), p.id.end(), id) - p.id.begin());
+      ASSERT_LT(k, p.size()) << "the drop left the domain at t = " << s.time();
       double dmin = 1e9;
       for (std::size_t i = 0; i < p.size(); ++i)
         if (i != k) dmin = std::min(dmin, (p.x[i] - p.x[k]).norm());
@@ -88,6 +91,8 @@ TEST(Stability, SprayTakesItsOwnCourantNumberAndLandsNoCloserThanTheRuleAllows) 
                 steps, first_contact / l0);
     ASSERT_GT(first_contact, 0) << "the drop reached the water";
     EXPECT_GE(first_contact, (3.1 - (spray > 0 ? spray : courant) - courant) * l0 - 1e-9);
+    if (spray == 0) steps_off = steps;
+    else EXPECT_LT(steps, steps_off / 2) << "the drop's flight no longer sets the step";
   }
 }
 
