@@ -365,8 +365,8 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   const bool mixed = s_.source == SolverSettings::Source::TanakaMasunaga2010;
   // The standard Laplacian's coefficient is scale * w(r) for its own radius: the number density's weights when the
   // radii agree (3D by default), bit for bit.
-  const bool lap_from_w = lap_ppe_.kind == LaplacianCoeff::Kind::KoshizukaOka1996 && lap_ppe_.re == cn_.re &&
-                          pair_w_.size() == nl_.index.size();
+  const double* lap_w =
+      lap_ppe_.kind == LaplacianCoeff::Kind::KoshizukaOka1996 ? pair_weights(lap_ppe_.re) : nullptr;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 256), [&](const auto& range) {
     for (std::size_t r = range.begin(); r != range.end(); ++r) {
       const auto i = row_particle_[r];
@@ -381,7 +381,7 @@ void MpsSolver<D>::assemble_ppe(double dt) {
         if (type[j] == ParticleType::DummyWall) continue;
         const double r2 = (x[j] - xi).squaredNorm();
         if (r2 >= re2) continue;
-        const double lap = lap_from_w ? lap_ppe_.scale * pair_w_[k] : lap_ppe_(std::sqrt(r2));
+        const double lap = lap_w ? lap_ppe_.scale * lap_w[k] : lap_ppe_(std::sqrt(r2));
         const double c = lap / (uniform_rho ? rho_ref : pair_rho(i, j));
         diag += c;
         if (unk[j] >= 0) { ip[len] = unk[j]; vp[len] = -c; ++len; }
@@ -434,7 +434,7 @@ void MpsSolver<D>::correct(double dt) {
     correct_projection(dt);
     return;
   }
-  const double* gradient_w = cg_.re == cn_.re && pair_w_.size() == nl_.index.size() ? pair_w_.data() : nullptr;
+  const double* gradient_w = pair_weights(cg_.re);
   dv_.resize(p_.size());  // each fluid entry is written, only those are read
   parallel_over(p_.size(), [&](std::size_t i) {
     if (!is_fluid(i)) return;

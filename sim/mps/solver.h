@@ -191,6 +191,11 @@ public:
   // Phases, public for the benchmarks and tests.
   void build_neighbors();
   void compute_number_density();
+  // The number density's pair weights, for a pass at the same positions with influence radius re; nullptr when
+  // that radius is another (the pass then computes its own).
+  const double* pair_weights(double re) const {
+    return re == cn_.re && pair_w_.size() == nl_.index.size() ? pair_w_.data() : nullptr;
+  }
   void detect_surface();
   void assemble_ppe(double dt);
   SolveStats solve_ppe();
