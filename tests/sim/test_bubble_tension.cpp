@@ -3,6 +3,9 @@
 // three radii, the mode-2 period of an oscillating drop (Lamb), a square drop relaxing to a circle, and the
 // capillary time-step limit.
 #include <cstdio>
+#include <limits>
+
+#include <Eigen/Dense>
 
 #include <gtest/gtest.h>
 
@@ -66,6 +69,83 @@ TensionAt tension_now(const SceneSpec& scene, const Simulation<2>& sim) {
                                  sim.solver().lattice_lap(), scene.l0, 1e-3};
   t.force->accelerate(ctx, t.acc);
   return t;
+}
+
+// The two-fluid drop (test::two_fluid_drop_json): fluid particles of the inner material.
+template <class F>
+void for_inner(const mps::Particles<2>& p, std::uint16_t inner, F&& f) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid && p.material[i] == inner) f(i);
+}
+
+// Young-Laplace for a drop inside a second fluid of the same density: the mean pressure of the inner fluid deeper
+// than 3 l0 minus that of the outer fluid 3-6 l0 outside the interface, sampled every 2 ms over the second half of
+// [0, t_end].
+StaticDrop run_two_fluid_static_drop(const std::string& model, const std::string& ppe, double R, double l0,
+                                     double t_end) {
+  const double sigma = 1.0;
+  auto scene = test::scene_from(test::two_fluid_drop_json(l0, R, 2 * R, sigma, 1.0, 0.005, model, ppe));
+  const auto inner = static_cast<std::uint16_t>(material_index(scene, "inner"));
+  Simulation<2> sim(scene);
+  sim.advance_to(0.5 * t_end);
+  StaticDrop r;
+  int samples = 0;
+  for (double t = 0.5 * t_end + 0.002; t <= t_end + 1e-9; t += 0.002) {
+    sim.advance_to(t);
+    const auto& p = sim.solver().particles();
+    double pin = 0, pout = 0;
+    int nin = 0, nout = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      const double d = p.x[i].norm();
+      if (p.material[i] == inner && d < R - 3 * l0) { pin += p.p[i]; ++nin; }
+      else if (p.material[i] != inner && d > R + 3 * l0 && d < R + 6 * l0) { pout += p.p[i]; ++nout; }
+    }
+    if (nin == 0 || nout == 0) continue;
+    r.dp += pin / nin - pout / nout;
+    ++samples;
+  }
+  if (samples > 0) r.dp /= samples;
+  r.dp_exact = sigma / R;
+  for (const auto& v : sim.solver().particles().v) r.vmax = std::max(r.vmax, v.norm());
+  r.particles = sim.solver().particles().size();
+  return r;
+}
+
+// Least-squares fit of m(t) = exp(-g t) (a sin(w t) + b cos(w t)) + c: a grid search in w (1500 values in
+// [w_lo, w_hi]) and g (0 to 10 /s), linear in a, b, c. Returns the damped period 2 pi / w, g, and the rms residual
+// relative to the rms signal.
+struct DampedFit {
+  double period = 0, damping = 0, residual = 1;
+};
+DampedFit fit_damped_oscillation(const std::vector<double>& t, const std::vector<double>& m, double w_lo,
+                                 double w_hi) {
+  DampedFit best;
+  double best_r = std::numeric_limits<double>::max(), signal = 0;
+  for (double v : m) signal += v * v;
+  for (int iw = 0; iw <= 1500; ++iw) {
+    const double w = w_lo + (w_hi - w_lo) * iw / 1500.0;
+    for (int ig = 0; ig <= 200; ++ig) {
+      const double g = 0.05 * ig;
+      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d b = Eigen::Vector3d::Zero();
+      for (std::size_t k = 0; k < t.size(); ++k) {
+        const double e = std::exp(-g * t[k]);
+        const Eigen::Vector3d f(e * std::sin(w * t[k]), e * std::cos(w * t[k]), 1.0);
+        A += f * f.transpose();
+        b += f * m[k];
+      }
+      const Eigen::Vector3d c = A.ldlt().solve(b);
+      double r = 0;
+      for (std::size_t k = 0; k < t.size(); ++k) {
+        const double e = std::exp(-g * t[k]);
+        const double f = e * (c[0] * std::sin(w * t[k]) + c[1] * std::cos(w * t[k])) + c[2];
+        r += (f - m[k]) * (f - m[k]);
+      }
+      if (r < best_r) { best_r = r; best = {2 * M_PI / w, g, std::sqrt(r / signal)}; }
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -174,6 +254,42 @@ TEST(SurfaceTension, StaticDropLaplaceJump) {
 }
 
 
+// Young-Laplace for a drop inside a second fluid of the same density (a closed tank, no free surface, zero
+// gravity): the colour jump is carried on both sides of the interface, as in a bubble, without the density ratio.
+// Three radii, R/l0 = 6 / 8 / 10, 0.4 s, averaged over 0.2-0.4 s. Measured (2026-12-18): CSF with the MPS Laplacian
+// PPE +5.4 / -1.2 / -1.6 %; with the exact projection (the bubble scenes' solver) CSF +0.0 / -3.3 / -4.5 %, the
+// count model +11.3 / +8.8 / +19.1 %, with spurious speeds of 0.52-0.62 m/s against CSF's 0.32-0.34 (capillary
+// speed 2-2.6 m/s); the count model's mean moves by several % with the averaging window and the tank's size.
+// Without a second fluid CSF misses the jump by 21-47 % (the free drop above: the liquid carries only its half of
+// the colour jump) and at the water/air density ratio by up to 54 % (StaticBubbleLaplaceJump): with the jump carried
+// on both sides and one density, CSF holds it to 5 % and the count model to 20 %.
+TEST(SurfaceTension, TwoFluidStaticDropLaplaceJumpLaplacianPpe) {
+  for (double R : {0.15, 0.2, 0.25}) {
+    const auto r = run_two_fluid_static_drop("csf_brackbill1992", "laplacian", R, 0.025, 0.4);
+    const double err = (r.dp - r.dp_exact) / r.dp_exact;
+    std::printf("two-fluid static drop csf_brackbill1992 laplacian R/l0 = %.0f: dp = %.3f Pa, sigma/R = %.3f Pa, "
+                "error %+.1f%%, |v|max %.3g m/s\n", R / 0.025, r.dp, r.dp_exact, 100 * err, r.vmax);
+    EXPECT_LT(std::abs(err), 0.08) << "R = " << R;
+    EXPECT_LT(r.vmax, 0.1 * std::sqrt(1.0 / R)) << "R = " << R;
+  }
+}
+
+class TwoFluidStaticDropProjection : public ::testing::TestWithParam<std::string> {};
+TEST_P(TwoFluidStaticDropProjection, LaplaceJump) {
+  const std::string model = GetParam();
+  for (double R : {0.15, 0.2, 0.25}) {
+    const auto r = run_two_fluid_static_drop(model, "projection", R, 0.025, 0.4);
+    const double err = (r.dp - r.dp_exact) / r.dp_exact;
+    std::printf("two-fluid static drop %s projection R/l0 = %.0f: dp = %.3f Pa, sigma/R = %.3f Pa, error %+.1f%%, "
+                "|v|max %.3g m/s\n", model.c_str(), R / 0.025, r.dp, r.dp_exact, 100 * err, r.vmax);
+    const bool csf = model == "csf_brackbill1992";
+    EXPECT_LT(std::abs(err), csf ? 0.07 : 0.25) << model << " R = " << R;
+    EXPECT_LT(r.vmax, (csf ? 0.2 : 0.35) * std::sqrt(1.0 / R)) << model << " R = " << R;
+  }
+}
+INSTANTIATE_TEST_SUITE_P(SurfaceTension, TwoFluidStaticDropProjection,
+                         ::testing::Values("csf_brackbill1992", "nomura2001"));
+
 // Young-Laplace for a static air bubble in water (the bubble scene's two-phase solver: exact projection, real
 // densities, zero gravity): the gas pressure exceeds the surrounding water's by sigma/R (2D), for three radii and
 // both models (validation::run_static_bubble: averaged over samples every 0.5 ms in [0.03, 0.1] s).
@@ -263,6 +379,73 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
     EXPECT_GT(period, ref.period) << model;
     EXPECT_LT(period, 1.45 * ref.period) << model;
   }
+}
+
+// Oscillating 2D drop inside a second fluid of the same density (the reference row "PySPH oscillating_rod.py
+// (Morris 2000 style)": R = 0.2, sigma = 1, rho_in = rho_out = 1, mode 2: Lamb omega^2 = 6 sigma / ((rho_in + rho_out)
+// R^3), period 0.3245 s), CSF with the MPS Laplacian PPE, viscosity 0.01 in both, in a closed tank of half-width 2R.
+// The inner fluid starts with the straining flow v = 4 (x, -y); the moment <x^2> - <y^2> of the inner particles is
+// fitted with a damped sinusoid over 3 periods. The reference period is Lamb's for the particle drop's own radius
+// (sqrt(N l0^2 / pi), within 2 % of R). Measured (2026-12-18): +25.0 % at R/l0 = 6, +20.0 % at 8, +15.7 % at 12 —
+// first order in l0/R, e = 6.4 % + 1.1 l0/R, towards a limit near +6 % (the tank, half-width 2R, adds 2-3 % against
+// an unbounded outer fluid; a probe at R/l0 = 16 gave +11 % and diverged after 0.8 s as its spurious currents grew,
+// docs/bubble.md). The free drop of OscillatingDropMode2PeriodMatchesLamb is +39 % at R/l0 = 8: there the liquid
+// carries only half the colour jump.
+TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
+  test::TensionRef ref;
+  for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
+    if (r.mode == 2) ref = r;
+  ASSERT_GT(ref.period, 0) << "reference row missing";
+  EXPECT_NEAR(ref.period, 2 * M_PI / std::sqrt(6 * ref.sigma / ((ref.rho_in + ref.rho_out) * std::pow(ref.R, 3))), 1e-4);
+  std::vector<double> errors;
+  for (double R_l0 : {6.0, 12.0}) {
+    const double l0 = ref.R / R_l0;
+    auto scene = test::scene_from(
+        test::two_fluid_drop_json(l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, 0.01, "csf_brackbill1992", "laplacian"));
+    const auto inner = static_cast<std::uint16_t>(material_index(scene, "inner"));
+    Simulation<2> sim(scene);
+    auto& p = sim.solver().particles();
+    int count = 0;
+    for_inner(p, inner, [&](std::size_t i) {
+      p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
+      ++count;
+    });
+    const double R_eq = std::sqrt(count * l0 * l0 / M_PI);
+    const double lamb = ref.period * std::pow(R_eq / ref.R, 1.5);
+    std::vector<double> ts, ms;
+    bool diverged = false;
+    try {
+      while (sim.time() < 3 * ref.period) {
+        sim.advance_to(sim.time() + 0.002);
+        Eigen::Vector2d c = Eigen::Vector2d::Zero();
+        for_inner(p, inner, [&](std::size_t i) { c += p.x[i]; });
+        c /= count;
+        double m = 0;
+        for_inner(p, inner, [&](std::size_t i) {
+          const Eigen::Vector2d d = p.x[i] - c;
+          m += d.x() * d.x() - d.y() * d.y();
+        });
+        ts.push_back(sim.time());
+        ms.push_back(m / count);
+      }
+    } catch (const DivergenceError& e) {
+      diverged = true;
+      ADD_FAILURE() << "R/l0 = " << R_l0 << ": " << e.what();
+    }
+    if (diverged) return;
+    const double w = 2 * M_PI / lamb;
+    const auto fit = fit_damped_oscillation(ts, ms, 0.5 * w, 1.5 * w);
+    const double err = (fit.period - lamb) / lamb;
+    std::printf("two-fluid oscillating drop R/l0 = %.0f (%d inner particles, R_eq = %.4f): period %.4f s (Lamb %.4f s), "
+                "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, count, R_eq, fit.period, lamb, 100 * err,
+                fit.damping, fit.residual);
+    EXPECT_LT(fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
+    EXPECT_GT(err, 0.0) << "R/l0 = " << R_l0;
+    EXPECT_LT(err, R_l0 < 10 ? 0.32 : 0.20) << "R/l0 = " << R_l0;
+    errors.push_back(err);
+  }
+  ASSERT_EQ(errors.size(), 2u);
+  EXPECT_LT(errors[1], 0.75 * errors[0]) << "the period error must fall with resolution";
 }
 
 // A square drop (side 2R = 0.4, sigma = 1, rho = 1, viscosity 0.05) relaxes to a circle: the spread of the outer
