@@ -155,7 +155,7 @@ void MpsSolver<D>::remove_and_reorder() {
   if (removed_step_ + removed_marked == 0 && !need_reorder_ && (s_.reorder_interval <= 0 || steps_ % s_.reorder_interval != 0))
     return;
   NeighborGrid<D> g;
-  g.build(p_.x, std::max({cn_.re, cg_.re, cl_.re}), &keep);
+  g.build(p_.x, list_radius(), &keep);
   std::vector<std::uint32_t> order = g.cell_order();
   // Particles with non-finite positions are not gridded; keep them (at the end) so check() reports them.
   for (std::size_t i = 0; i < p_.size(); ++i)
@@ -166,8 +166,13 @@ void MpsSolver<D>::remove_and_reorder() {
 }
 
 template <int D>
+double MpsSolver<D>::list_radius() const {
+  return std::max({cn_.re, cg_.re, cl_.re, s_.list_radius * l0_});
+}
+
+template <int D>
 void MpsSolver<D>::build_neighbors() {
-  const double h = std::max({cn_.re, cg_.re, cl_.re});
+  const double h = list_radius();
   // Only particles within reach of the fluid's bounding box take part in this step: this leaves most of a big
   // tank's walls out of the grid.
   std::vector<char> fluid(p_.size()), include(p_.size());

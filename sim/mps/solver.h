@@ -30,6 +30,9 @@ struct SolverSettings {
   double relaxation = 0.2;
   double compressibility = 4.5e-10;  // 1/Pa
   double re_number_density = 2.1, re_gradient = 2.1, re_laplacian = 3.1;  // in units of l0
+  // The neighbour lists reach at least this far (l0; 0: the largest re above): a force model with a wider stencil
+  // (surface_tension.radius) reads its pairs from the same lists. Every pass filters its pairs by its own radius.
+  double list_radius = 0.0;
   double surface_threshold = 0.97;
   SurfaceAux surface_aux = SurfaceAux::NeighbourCount;
   double neighbour_count_ratio = 0.85;
@@ -214,6 +217,7 @@ private:
   void shift_particles();
   bool projection() const { return s_.ppe_operator == SolverSettings::PpeOperator::Projection; }
   void pin_isolated_clusters();
+  double list_radius() const;  // h of the neighbour lists, m
   void check(double dt) const;
   double kinetic_energy() const;
   std::size_t apply_wall_guards();

@@ -51,9 +51,9 @@ void read_interfaces(const Params& root, SceneSpec& s) {
   t.sigma = st.number("sigma", 0.0728, Range::positive());
   t.liquid = material_list(st, "liquid", s, {densest_fluid(s)});
   t.radius = st.number("radius", s.solver.re_laplacian, Range{1.0, 6.0, true, false});
-  if (t.radius > re_max + 1e-12)
-    st.fail("radius", fmt::format("must not exceed the solver's largest influence radius ({:g} l0), which sets the "
-                                  "neighbour lists", re_max));
+  // A radius beyond the solver's largest influence radius widens the neighbour lists to it (every pass filters its
+  // pairs by its own radius, so only the cost changes).
+  if (t.model != "none" && t.radius > re_max) s.solver.list_radius = std::max(s.solver.list_radius, t.radius);
   t.dt_factor = st.number("dt_factor", 0.5, Range{0.0, 100.0, true, false});
   t.smooth_curvature = st.boolean("smooth_curvature", true);
   st.finish();

@@ -1,6 +1,8 @@
 #include "sim/validation/bubble.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "sim/scene/interfaces.h"
 #include "sim/simulation.h"
@@ -58,9 +60,20 @@ BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval
 }
 
 StaticBubble run_static_bubble(nlohmann::json j, const std::string& label, double R,
-                               const std::vector<double>& center, double until) {
+                               const std::vector<double>& center, const StaticBubbleOptions& opt) {
   j.erase("render");
   j["gravity"] = {0.0, 0.0};
+  if (opt.closed) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (const auto& f : j["fluid"])
+      if (f.contains("box")) top = std::max(top, f["box"]["max"][1].get<double>());
+    if (!std::isfinite(top)) throw InputError(label, "/fluid", "a closed static bubble needs a fluid box (the water)");
+    for (auto& w : j["walls"])
+      if (w.value("shape", "") == "tank") {
+        w["max"][1] = top;
+        w["open_top"] = false;
+      }
+  }
   bool moved = false;
   for (auto& f : j["fluid"])
     if (f.contains("sphere")) {
@@ -78,8 +91,8 @@ StaticBubble run_static_bubble(nlohmann::json j, const std::string& label, doubl
   StaticBubble r;
   r.dp_exact = sigma / R;
   try {
-    r.wall_seconds += sim.advance_to(0.03).wall_seconds;
-    for (double t = 0.0305; t <= until + 1e-9; t += 0.0005) {
+    r.wall_seconds += sim.advance_to(opt.from).wall_seconds;
+    for (double t = opt.from + 0.0005; t <= opt.until + 1e-9; t += 0.0005) {
       r.wall_seconds += sim.advance_to(t).wall_seconds;
       const auto& p = sim.solver().particles();
       Eigen::Vector2d c = Eigen::Vector2d::Zero();
@@ -89,15 +102,19 @@ StaticBubble run_static_bubble(nlohmann::json j, const std::string& label, doubl
       if (ng == 0) throw DivergenceError("the gas left the static bubble");
       c /= ng;
       double pg = 0, pw = 0;
-      int nw = 0;
+      int nin = 0, nw = 0;
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (p.type[i] != ParticleType::Fluid) continue;
         const double d = (p.x[i] - c).norm();
-        if (gas[p.material[i]]) pg += p.p[i];
-        else if (d > R + 2.5 * l0 && d < R + 5.5 * l0) { pw += p.p[i]; ++nw; }
+        if (gas[p.material[i]]) {
+          if (opt.deep < 0 || d < R - opt.deep * l0) { pg += p.p[i]; ++nin; }
+        } else if (d > R + 2.5 * l0 && d < R + 5.5 * l0) {
+          pw += p.p[i];
+          ++nw;
+        }
       }
-      if (nw == 0) continue;
-      r.dp += pg / ng - pw / nw;
+      if (nw == 0 || nin == 0) continue;
+      r.dp += pg / nin - pw / nw;
       ++r.samples;
     }
   } catch (const DivergenceError& e) {

@@ -44,10 +44,21 @@ struct StaticBubble {
   std::string diagnosis;
 };
 
+// How the static bubble is measured. The defaults are the quick check of the study (its early window catches the
+// relaxation: at the water/air density ratio the jump takes ~10 capillary times, sqrt(rho R^3 / sigma), to settle).
+struct StaticBubbleOptions {
+  double from = 0.03, until = 0.1;  // s: the pressure jump is averaged over samples every 0.5 ms in [from, until]
+  // Gas particles deeper than `deep` l0 inside R (from the gas centroid) make the inside pressure; < 0: all gas
+  // particles (those at the interface carry its smoothed densities and read low).
+  double deep = -1.0;
+  // Closes the tank with a lid at the water's top: no free surface (at zero gravity it splashes up the walls).
+  bool closed = false;
+};
+
 // The bubble scene `base` (its solver, materials, tension model) at zero gravity with the bubble of radius R (m)
-// moved to `center`; the pressure jump is averaged over samples every 0.5 ms in [0.03, until] s (the projection's
-// pressure carries modes that move nothing, so single samples scatter). Water ring: 2.5 to 5.5 l0 outside R.
+// moved to `center`; the pressure jump (the projection's pressure carries modes that move nothing, so single
+// samples scatter: an average) against the water ring 2.5 to 5.5 l0 outside R.
 StaticBubble run_static_bubble(nlohmann::json base, const std::string& label, double R,
-                               const std::vector<double>& center, double until = 0.1);
+                               const std::vector<double>& center, const StaticBubbleOptions& opt = {});
 
 }  // namespace mpsfx::validation

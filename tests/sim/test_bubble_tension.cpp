@@ -290,6 +290,42 @@ TEST_P(TwoFluidStaticDropProjection, LaplaceJump) {
 INSTANTIATE_TEST_SUITE_P(SurfaceTension, TwoFluidStaticDropProjection,
                          ::testing::Values("csf_brackbill1992", "nomura2001"));
 
+// A tension radius beyond the solver's influence radii widens the neighbour lists to it (surface_tension.radius
+// 3.1 with the bubble scene's lists of 2.1 l0): the CSF force on the initial lattice is the one computed with lists
+// that are 3.1 l0 wide because the solver's Laplacian radius is (solver.re_laplacian 3.1).
+TEST(SurfaceTension, RadiusBeyondTheSolversWidensTheNeighbourLists) {
+  auto base = test::load_repo_scene("scenes/bubble.json").json;
+  base.erase("render");
+  auto widened = base, wide_solver = base;
+  widened["surface_tension"]["radius"] = 3.1;
+  wide_solver["solver"]["re_laplacian"] = 3.1;
+  const auto sa = test::scene_from(widened), sb = test::scene_from(wide_solver), s0 = test::scene_from(base);
+  EXPECT_DOUBLE_EQ(sa.solver.list_radius, 3.1);
+  EXPECT_DOUBLE_EQ(sb.solver.list_radius, 0.0);  // the solver's own radii reach r_st
+  EXPECT_DOUBLE_EQ(sa.surface_tension.radius, sb.surface_tension.radius);
+  Simulation<2> a(sa), b(sb), narrow(s0);
+  // The widened lists hold pairs beyond 2.1 l0; the scene's own lists do not.
+  auto longest = [](const Simulation<2>& sim) {
+    const auto& p = sim.solver().particles();
+    const auto& nl = sim.solver().neighbors();
+    double r = 0;
+    for (std::size_t i = 0; i + 1 < nl.offset.size(); ++i)
+      for (auto k = nl.begin(i); k < nl.end(i); ++k) r = std::max(r, (p.x[nl.index[k]] - p.x[i]).norm());
+    return r;
+  };
+  EXPECT_GT(longest(a), 3.0 * sa.l0);
+  EXPECT_LT(longest(narrow), 2.1 * s0.l0);
+  const auto fa = tension_now(sa, a).acc, fb = tension_now(sb, b).acc;
+  ASSERT_EQ(fa.size(), fb.size());
+  double scale = 0, diff = 0;
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    scale = std::max(scale, fb[i].norm());
+    diff = std::max(diff, (fa[i] - fb[i]).norm());
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(diff, 1e-12 * scale);
+}
+
 // Young-Laplace for a static air bubble in water (the bubble scene's two-phase solver: exact projection, real
 // densities, zero gravity): the gas pressure exceeds the surrounding water's by sigma/R (2D), for three radii and
 // both models (validation::run_static_bubble: averaged over samples every 0.5 ms in [0.03, 0.1] s).

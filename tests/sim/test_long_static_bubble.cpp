@@ -1,0 +1,37 @@
+// Long validation (ctest -L long): Young-Laplace for a static air bubble in water, given the time to settle.
+// The default suite's StaticBubbleLaplaceJump averages over 0.03-0.1 s in the open tank: at the water/air density
+// ratio the jump needs ~10 capillary times sqrt(rho R^3 / sigma) (0.02-0.05 s here) to settle, and at zero gravity
+// the free surface splashes up the walls. Here the tank is closed at the water's top (no free surface), the jump is
+// averaged over 0.5-1.0 s, and the inside pressure is that of the gas deeper than 2 l0 (the interface particles
+// carry the smoothed densities). CSF with r_st = 3.1 l0 (surface_tension.radius; the neighbour lists are widened
+// from the solver's 2.1 l0 to it). Measured (2026-12-18, probe with the same settings): -12.5 / -2.1 / +0.5 % for
+// R = 3.5 / 4.4 / 6 l0, against -5.3 / -33.2 / -64.1 % with the scene's own r_st = 2.1 l0 (docs/bubble.md);
+// about 25 s of stepping per radius.
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "bubble_fixtures.h"
+#include "sim/validation/bubble.h"
+
+using namespace mpsfx;
+
+TEST(StaticBubbleLong, SettledLaplaceJumpWithinTwentyPercentForThreeRadii) {
+  validation::StaticBubbleOptions opt;
+  opt.from = 0.5;
+  opt.until = 1.0;
+  opt.deep = 2.0;
+  opt.closed = true;
+  for (double R_l0 : {3.5, 4.4, 6.0}) {
+    auto j = test::load_repo_scene("scenes/bubble.json").json;
+    ASSERT_EQ(j["surface_tension"]["model"], "csf_brackbill1992");
+    j["surface_tension"]["radius"] = 3.1;
+    const auto r = validation::run_static_bubble(j, "static bubble", R_l0 * 0.001, {0.012, 0.016}, opt);
+    const double err = (r.dp - r.dp_exact) / r.dp_exact;
+    std::printf("settled static bubble csf_brackbill1992 r_st = 3.1 l0, R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, "
+                "error %+.1f%% (%d samples, %.1f s)\n", R_l0, r.dp, r.dp_exact, 100 * err, r.samples, r.wall_seconds);
+    ASSERT_FALSE(r.diverged) << "R = " << R_l0 << ": " << r.diagnosis;
+    EXPECT_GT(r.samples, 900) << "R = " << R_l0;
+    EXPECT_LT(std::abs(err), 0.2) << "R = " << R_l0;
+  }
+}
