@@ -61,7 +61,7 @@ TEST(BubbleScene, KeysAreChecked) {
   bad["surface_tension"]["model"] = "kondo";
   expect_error(bad, "/surface_tension/model");
   bad = j;
-  bad["surface_tension"]["radius"] = 5.0;  // beyond the neighbour lists (3.1 l0)
+  bad["surface_tension"]["radius"] = 7.0;  // out of range (at most 6 l0; beyond the solver's radii it widens the lists)
   expect_error(bad, "/surface_tension/radius");
   bad = j;
   bad["bubble"] = nlohmann::json::object();  // one fluid only: no gas
