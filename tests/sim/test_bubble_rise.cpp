@@ -32,7 +32,10 @@ using namespace mpsfx;
 // cluster), bursts at the surface, and its gas is conserved or counted. On average tension keeps the bubble rounder
 // and in fewer pieces than none (circularity 0.867 against 0.818, 1.95 against 2.54 clusters), but single runs
 // overlap: at this resolution the difference is a tendency, not the paper's clear break-up (docs/bubble.md). The
-// count model sheds the most (its smallest largest cluster 45 on average against CSF's 55).
+// count model sheds the most (its smallest largest cluster 45 on average against CSF's 55). Over eight Courant
+// numbers (0.18-0.215) the separation is only ~1.5 standard errors (circularity 0.860 +- 0.04 against 0.823 +- 0.05,
+// clusters 2.31 +- 0.6 against 2.76 +- 0.7; the rise 0.088 m/s in both): if an unrelated change flips the two
+// contrast checks below, look at a larger ensemble before anything else.
 namespace {
 struct RiseSummary {
   double rise = 0, burst_time = 0, burst_height = 0;
