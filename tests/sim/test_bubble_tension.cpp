@@ -71,13 +71,6 @@ TensionAt tension_now(const SceneSpec& scene, const Simulation<2>& sim) {
   return t;
 }
 
-// The two-fluid drop (test::two_fluid_drop_json): fluid particles of the inner material.
-template <class F>
-void for_inner(const mps::Particles<2>& p, std::uint16_t inner, F&& f) {
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.type[i] == ParticleType::Fluid && p.material[i] == inner) f(i);
-}
-
 // Young-Laplace for a drop inside a second fluid of the same density: the mean pressure of the inner fluid deeper
 // than 3 l0 minus that of the outer fluid 3-6 l0 outside the interface, sampled every 2 ms over the second half of
 // [0, t_end].
@@ -355,17 +348,18 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
   }
 }
 
-// Second moment difference <x^2> - <y^2> of the fluid particles about their centroid: zero for a circle, the
-// amplitude of the mode-2 shape oscillation otherwise.
-double mode2_moment(const mps::Particles<2>& p) {
+// Second moment difference <x^2> - <y^2> of the fluid particles (of `material` only, when >= 0) about their
+// centroid: zero for a circle, the amplitude of the mode-2 shape oscillation otherwise.
+double mode2_moment(const mps::Particles<2>& p, int material = -1) {
+  auto in = [&](std::size_t i) { return p.type[i] == ParticleType::Fluid && (material < 0 || p.material[i] == material); };
   Eigen::Vector2d c = Eigen::Vector2d::Zero();
   int n = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.type[i] == ParticleType::Fluid) { c += p.x[i]; ++n; }
+    if (in(i)) { c += p.x[i]; ++n; }
   c /= n;
   double m = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.type[i] == ParticleType::Fluid) {
+    if (in(i)) {
       const Eigen::Vector2d d = p.x[i] - c;
       m += d.x() * d.x() - d.y() * d.y();
     }
@@ -438,14 +432,15 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
     const double l0 = ref.R / R_l0;
     auto scene = test::scene_from(
         test::two_fluid_drop_json(l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, 0.01, "csf_brackbill1992", "laplacian"));
-    const auto inner = static_cast<std::uint16_t>(material_index(scene, "inner"));
+    const int inner = material_index(scene, "inner");
     Simulation<2> sim(scene);
     auto& p = sim.solver().particles();
     int count = 0;
-    for_inner(p, inner, [&](std::size_t i) {
-      p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
-      ++count;
-    });
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid && p.material[i] == inner) {
+        p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
+        ++count;
+      }
     const double R_eq = std::sqrt(count * l0 * l0 / M_PI);
     const double lamb = ref.period * std::pow(R_eq / ref.R, 1.5);
     std::vector<double> ts, ms;
@@ -453,16 +448,8 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
     try {
       while (sim.time() < 3 * ref.period) {
         sim.advance_to(sim.time() + 0.002);
-        Eigen::Vector2d c = Eigen::Vector2d::Zero();
-        for_inner(p, inner, [&](std::size_t i) { c += p.x[i]; });
-        c /= count;
-        double m = 0;
-        for_inner(p, inner, [&](std::size_t i) {
-          const Eigen::Vector2d d = p.x[i] - c;
-          m += d.x() * d.x() - d.y() * d.y();
-        });
         ts.push_back(sim.time());
-        ms.push_back(m / count);
+        ms.push_back(mode2_moment(p, inner));
       }
     } catch (const DivergenceError& e) {
       diverged = true;
