@@ -13,8 +13,8 @@
 // does not have that bound: docs/bubble.md). s = beta (n* - n0) / (n0 dt) restores the number density
 // (beta = mixed_gamma with the mixed source, relaxation with the standard one).
 //
-// Shape correction (projection_divergence "corrected", "corrected_liquid"). On a lattice the MPS divergence of a
-// linear field is exact, since (d/n0) sum_j w_kj r_kj r_kj^T / |r_kj|^2 = I there. Particles moved by a strain rate S
+// Shape correction (projection_divergence "corrected", "corrected_liquid", "corrected_bulk"). On a lattice the MPS
+// divergence of a linear field is exact, since (d/n0) sum_j w_kj r_kj r_kj^T / |r_kj|^2 = I there. Particles moved by a strain rate S
 // lose that isotropy: the sum becomes tr(B)/d I + B', with B' growing like the strain, and D u = tr(B) div u + d B' : S
 // for a linear field. D u = 0 then forbids the very strain that deformed the arrangement, a locking: the
 // projection removes it every step (a Taylor-Green cell loses 79 % of its energy in 0.25 s with viscosity taking
@@ -28,6 +28,12 @@
 // the water/air bubble's splash after the burst diverged at 0.254 s) or B_k is too one-sided to invert (smallest
 // eigenvalue below a quarter of the mean). The gradient stays -D^T, so the
 // correction is still an M-orthogonal projection: it never adds kinetic energy.
+// Which rows: "corrected" all; "corrected_liquid" all but the gas particles' (corrected gas rows let water flood a
+// bubble of air); "corrected_bulk" only those of non-gas particles with no gas particle within re_gradient, so both
+// sides of a liquid-gas interface keep the MPS form. At water/air that keeps the bubble in one body far better than
+// "corrected_liquid" (smallest largest cluster 41-55 of 60 against 44-45) while the bulk water flows round it
+// unlocked (rise 0.115 m/s against Collins' 0.108; "mps" 0.088). At half that spacing (0.5 mm) the bubble stalls
+// where "mps" rises; both then compress the water by tens of percent (docs/bubble.md).
 // Unknowns: the usual PPE particles (fluid and walls near fluid, not Dirichlet); walls have no velocity (M^-1 = 0);
 // dummy walls take no part in either operator, as in the MPS gradient.
 #include <Eigen/Eigenvalues>
@@ -76,14 +82,18 @@ void MpsSolver<D>::assemble_projection(double dt) {
     const auto k = row_particle_[r];
     Mat C = Mat::Identity() * double(D);
     bool shaped = false;  // false: the MPS row, computed exactly as before the correction existed (bit for bit)
+    using PD = SolverSettings::ProjectionDivergence;
     const bool gas_row = is_fluid(k) && mats_[p_.material[k]].gas;
     bool full = p_.n[k] >= s_.surface_threshold * cn_.n0;
+    bool gas_near = false;  // a gas particle within re_gradient (corrected_bulk leaves such rows MPS)
     for (auto q = nl_.begin(k); full && q < nl_.end(k); ++q) {
       const auto j = nl_.index[q];
-      full = !(is_fluid(j) && surface_[j] && (p_.x[j] - p_.x[k]).squaredNorm() < re2);
+      if (!is_fluid(j) || (p_.x[j] - p_.x[k]).squaredNorm() >= re2) continue;
+      full = !surface_[j];
+      gas_near = gas_near || mats_[p_.material[j]].gas;
     }
-    if (full && (mode == SolverSettings::ProjectionDivergence::Corrected ||
-                 (mode == SolverSettings::ProjectionDivergence::CorrectedLiquid && !gas_row))) {
+    if (full && (mode == PD::Corrected || (mode == PD::CorrectedLiquid && !gas_row) ||
+                 (mode == PD::CorrectedBulk && !gas_row && !gas_near))) {
       Mat B = Mat::Zero();
       for_pairs(k, [&](auto, const Vec& d, double r2) {
         B += (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * d * d.transpose();

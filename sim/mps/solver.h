@@ -72,8 +72,10 @@ struct SolverSettings {
   // (1996) in every row. "corrected": every row with the shape correction of sim/mps/projection.cpp (exact for
   // linear fields on any particle arrangement; without it the projection locks: a bubble rises 2.6x too slowly).
   // "corrected_liquid": the correction in every row but those of gas particles (MaterialProps::gas), which keep the
-  // MPS form: the correction alone lets water flood a bubble of air (docs/bubble.md).
-  enum class ProjectionDivergence { Mps, Corrected, CorrectedLiquid };
+  // MPS form: the correction alone lets water flood a bubble of air (docs/bubble.md). "corrected_bulk": only the
+  // rows of non-gas particles with no gas particle within re_gradient are corrected; the interface's two sides keep
+  // the MPS form (the water/air bubble scenes: docs/bubble.md). Without gas both are "corrected".
+  enum class ProjectionDivergence { Mps, Corrected, CorrectedLiquid, CorrectedBulk };
   ProjectionDivergence projection_divergence = ProjectionDivergence::Mps;
   double density_regularisation = 0.1;
   double shifting = 0.0;  // C of the Fickian particle shift (solver.cpp shift_particles); 0 = off  // eps: projection matrix + eps x the Laplacian PPE matrix

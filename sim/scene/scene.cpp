@@ -53,9 +53,11 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
   s.projection_density = p.choice("projection_density", "velocity", {"velocity", "position"}) == "position"
                              ? S::ProjectionDensity::Position : S::ProjectionDensity::Velocity;
   {
-    const auto pd = p.choice("projection_divergence", "mps", {"mps", "corrected", "corrected_liquid"});
+    const auto pd =
+        p.choice("projection_divergence", "mps", {"mps", "corrected", "corrected_liquid", "corrected_bulk"});
     s.projection_divergence = pd == "corrected" ? S::ProjectionDivergence::Corrected
                               : pd == "corrected_liquid" ? S::ProjectionDivergence::CorrectedLiquid
+                              : pd == "corrected_bulk"   ? S::ProjectionDivergence::CorrectedBulk
                                                          : S::ProjectionDivergence::Mps;
   }
   s.density_regularisation = p.number("density_regularisation", 0.1, Range::closed(0, 100));

@@ -70,3 +70,9 @@ TEST(ProjectionDivergence, CorrectedKeepsATaylorGreenCellsEnergyTheMpsFormLocks)
 TEST(ProjectionDivergence, CorrectedLiquidWithoutGasIsCorrected) {
   EXPECT_EQ(taylor_green_energy_left("corrected_liquid"), taylor_green_energy_left("corrected"));
 }
+
+// Without gas no row has a gas neighbour either: "corrected_bulk" is "corrected" bit for bit. (With gas it is what
+// the bubble scenes use: BubbleRise.* measure it.)
+TEST(ProjectionDivergence, CorrectedBulkWithoutGasIsCorrected) {
+  EXPECT_EQ(taylor_green_energy_left("corrected_bulk"), taylor_green_energy_left("corrected"));
+}
