@@ -14,20 +14,19 @@
 // (beta = mixed_gamma with the mixed source, relaxation with the standard one).
 //
 // Shape correction (projection_divergence "corrected", "corrected_liquid", "corrected_bulk"). On a lattice the MPS
-// divergence of a linear field is exact, since (d/n0) sum_j w_kj r_kj r_kj^T / |r_kj|^2 = I there. Particles moved by a strain rate S
-// lose that isotropy: the sum becomes tr(B)/d I + B', with B' growing like the strain, and D u = tr(B) div u + d B' : S
-// for a linear field. D u = 0 then forbids the very strain that deformed the arrangement, a locking: the
-// projection removes it every step (a Taylor-Green cell loses 79 % of its energy in 0.25 s with viscosity taking
+// divergence of a linear field is exact, since (d/n0) sum_j w_kj r_kj r_kj^T / |r_kj|^2 = I there. Particles moved by a
+// strain rate S lose that isotropy: the sum becomes tr(B)/d I + B', with B' growing like the strain, and D u = tr(B)
+// div u + d B' : S for a linear field. D u = 0 then forbids the very strain that deformed the arrangement, a locking:
+// the projection removes it every step (a Taylor-Green cell loses 79 % of its energy in 0.25 s with viscosity taking
 // 2 %, and Hysing's bubble rises 2.6x too slowly, tests ProjectionDivergence.* and HysingRisingBubble.*). Each
-// corrected row uses e_kj = (1/n0) w_kj C_k r_kj / |r_kj|^2 with C_k = tr(B_k) B_k^-1, B_k = (1/n0) sum_j
-// w_kj r_kj r_kj^T / |r_kj|^2 (the corrective matrix of Randles & Libersky 1996, Khayyer & Gotoh 2011, J. Comput.
-// Phys. 230:3093, here rescaled by tr B_k): D u = tr(B_k) div u for every linear u, and on a lattice C_k = d I, the
-// MPS row itself. The rescaling keeps the MPS magnitude, which grows with the number density where particles crowd
-// (the full inverse B^-1 divides it out; measured: the same rise, not kept). Rows keep the MPS form where the
-// neighbourhood is truncated (n_k below surface_threshold n0, or a free-surface particle within re: corrected,
-// the water/air bubble's splash after the burst diverged at 0.254 s) or B_k is too one-sided to invert (smallest
-// eigenvalue below a quarter of the mean). The gradient stays -D^T, so the
-// correction is still an M-orthogonal projection: it never adds kinetic energy.
+// corrected row uses e_kj = (1/n0) w_kj C_k r_kj / |r_kj|^2 with C_k = tr(B_k) B_k^-1, B_k = (1/n0) sum_j w_kj r_kj
+// r_kj^T / |r_kj|^2 (the corrective matrix of Randles & Libersky 1996, Khayyer & Gotoh 2011, J. Comput. Phys. 230:3093,
+// here rescaled by tr B_k): D u = tr(B_k) div u for every linear u, and on a lattice C_k = d I, the MPS row itself. The
+// rescaling keeps the MPS magnitude, which grows with the number density where particles crowd (the full inverse B^-1
+// divides it out; measured: the same rise, not kept). Rows keep the MPS form where the neighbourhood is truncated (n_k
+// below surface_threshold n0, or a free-surface particle within re: corrected, the water/air bubble's splash after the
+// burst diverged at 0.254 s) or B_k is too one-sided to invert (smallest eigenvalue below a quarter of the mean). The
+// gradient stays -D^T, so the correction is still an M-orthogonal projection: it never adds kinetic energy.
 // Which rows: "corrected" all; "corrected_liquid" all but the gas particles' (corrected gas rows let water flood a
 // bubble of air); "corrected_bulk" only those of non-gas particles with no gas particle within re_gradient, so both
 // sides of a liquid-gas interface keep the MPS form. At water/air that keeps the bubble in one body far better than
