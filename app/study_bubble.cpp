@@ -55,7 +55,8 @@ std::pair<std::size_t, std::size_t> fluid_and_gas_particles(const SceneSpec& s) 
 
 std::vector<Config> configs(bool quick) {
   std::vector<Config> out;
-  if (quick) return {{0.001, "nomura2001", "projection"}, {0.001, "nomura2001", "laplacian"}};
+  // --quick: the scenes' own tension model (CSF) with each PPE operator.
+  if (quick) return {{0.001, "csf_brackbill1992", "projection"}, {0.001, "csf_brackbill1992", "laplacian"}};
   // Measured: at l0 = 0.75 mm the projection needs C = 0.1 (C = 0.2 diverges at 0.02 s with or without tension).
   for (const char* t : {"nomura2001", "csf_brackbill1992"})
     for (const char* op : {"projection", "laplacian"}) out.push_back({0.001, t, op});

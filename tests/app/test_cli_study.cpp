@@ -113,10 +113,10 @@ TEST(CliStudy, ReplotIntoAFileOrFromAMissingCsvNamesThePath) {
   }
 }
 
-// `mpsfx study bubble --quick`: two configurations (projection and Laplacian PPE at the paper's resolution) and
-// the stability table; the projection's rise is within 30% of Collins' cap-bubble speed, the Laplacian PPE's
-// bubble breaks up (its failure is a row, not garbage), the water/air Laplacian run diverges, and --replot redraws
-// from the CSV.
+// `mpsfx study bubble --quick`: two configurations (CSF with the projection and with the Laplacian PPE at the
+// paper's resolution) and the stability table; the projection's rise is within 30% of Collins' cap-bubble speed,
+// the Laplacian PPE's bubble breaks up (its failure is a row, not garbage), the water/air Laplacian run diverges,
+// and --replot redraws from the CSV.
 TEST(CliStudy, BubbleQuickWritesRowsStabilityAndReplots) {
   ScratchDir scratch("mpsfx_test_study_");
   const fs::path out = scratch.path() / "bubble";

@@ -1,6 +1,7 @@
 // The paper's bubble (scenes/bubble.json: water/air at their real densities, 756 + 60 particles) with and without
-// surface tension: it rises near the speed of a 2D cap bubble, stays mostly one body through the rise, and bursts
-// at the free surface; every gas particle is either still in the water or counted as escaped.
+// surface tension: with it the bubble rises near the speed of a 2D cap bubble, stays mostly one body, bursts at the
+// free surface and leaves; without it the bubble breaks up and its gas stays in the water. Every gas particle is
+// either still in the water or counted as escaped.
 #include <cmath>
 #include <cstdio>
 
@@ -15,27 +16,26 @@
 using namespace mpsfx;
 
 // Reference: a 2D (cylindrical) cap bubble rises at U = 0.52 sqrt(g R) (Collins 1965, J. Fluid Mech. 22:763),
-// R the cap's radius of curvature, taken here as the equivalent radius 4.37 mm of the 60-particle bubble (it is
-// only mildly flattened at this resolution): U = 0.108 m/s. Hence the wide tolerance (30%).
-// The rise is chaotic at this resolution (60 gas particles): a 5 % change of the time step moves the CSF bubble's
-// smallest largest-cluster (t <= 0.2 s) from 58 to 56 or 52 and its rise from 0.089 to 0.074 or 0.080 m/s. So each
-// scene runs at Courant 0.19, 0.20 and 0.21 and the assertions are on what holds across the three, measured
-// 2026-12-18 (t <= 0.2 s: the smallest largest cluster; time means of the cluster count and the circularity, the
-// square root of the gas covariance's eigenvalue ratio; the rise over 0.06-0.18 s):
-//   CSF (bubble.json)        largest >= 56 / 58 / 52, clusters 1.62 / 1.90 / 2.33, circularity 0.842 / 0.906 / 0.852,
-//                            rise 0.074 / 0.089 / 0.080 m/s, burst 0.265 / 0.244 / 0.265 s
-//   no tension               largest >= 55 / 55 / 50, clusters 1.95 / 2.62 / 3.05, circularity 0.880 / 0.774 / 0.801,
-//                            rise 0.078 / 0.088 / 0.081, burst 0.263 / 0.249 / 0.260
-//   count model (nomura)     largest >= 42 / 40 / 53, clusters 4.62 / 3.19 / 2.14, circularity 0.732 / 0.778 / 0.836,
-//                            rise 0.111 / 0.096 / 0.077, burst 0.274 / 0.262 / 0.269
-// What holds in every run: the bubble rises, stays mostly one body (never fewer than 40 of 60 in the largest
-// cluster), bursts at the surface, and its gas is conserved or counted. On average tension keeps the bubble rounder
-// and in fewer pieces than none (circularity 0.867 against 0.818, 1.95 against 2.54 clusters), but single runs
-// overlap: at this resolution the difference is a tendency, not the paper's clear break-up (docs/bubble.md). The
-// count model sheds the most (its smallest largest cluster 45 on average against CSF's 55). Over eight Courant
-// numbers (0.18-0.215) the separation is only ~1.5 standard errors (circularity 0.860 +- 0.04 against 0.823 +- 0.05,
-// clusters 2.31 +- 0.6 against 2.76 +- 0.7; the rise 0.088 m/s in both): if an unrelated change flips the two
-// contrast checks below, look at a larger ensemble before anything else.
+// R the cap's radius of curvature, taken here as the equivalent radius 4.37 mm of the 60-particle bubble: U =
+// 0.108 m/s.
+// The rise is chaotic at this resolution (60 gas particles): a 5 % change of the time step moves the smallest
+// largest cluster by up to 10 particles. So each scene runs at Courant 0.19, 0.20 and 0.21 and the assertions are on
+// what holds in every run or on the three runs' means. Measured 2026-12-18 with the scenes' "corrected_bulk"
+// divergence (t <= 0.2 s: the smallest largest cluster and the time-mean cluster count; rise over 0.06-0.18 s; gas
+// particles still in the water at 0.3 s):
+//   CSF (bubble.json)        largest >= 55 / 46 / 51, clusters 2.29 / 3.57 / 2.10, rise 0.113 / 0.112 / 0.117 m/s,
+//                            burst 0.201 / 0.199 / 0.194 s, gas left 5 / 1 / 2
+//   no tension               largest >= 43 / 39 / 38, clusters 2.76 / 2.33 / 2.67, rise 0.080 / 0.104 / 0.084,
+//                            burst 0.245 / 0.248 / 0.272, gas left 45 / 39 / 43
+//   count model (nomura)     largest >= 26 / 28 / 23, clusters 6.33 / 4.76 / 5.14, rise 0.115 / 0.082 / 0.128,
+//                            burst 0.227 / 0.290 / 0.213, gas left 34 / 46 / 35
+// Over eight Courant numbers (0.18-0.215): CSF largest >= 41-55 (mean 48.9), rise 0.115 m/s, gas left 1-6; no tension
+// largest >= 21-49 (38.5), rise 0.085, gas left 30-60. The cluster counts do not tell the two apart (time means
+// 2.59 and 2.48): CSF sheds one- and two-particle satellites from its rear, the untensioned bubble splits into large
+// pieces near the surface whose gas then spreads into the water. With the MPS divergence in every row ("mps", the
+// scenes until 2026-12-18) both bubbles stayed nearly whole (largest 54.6 and 53.4 of 60 on average), rose at
+// 0.088 m/s and burst alike: the divergence's locking held the gas together with or without tension
+// (docs/bubble.md).
 namespace {
 struct RiseSummary {
   double rise = 0, burst_time = 0, burst_height = 0;
@@ -85,39 +85,44 @@ struct Ensemble {
   }
 };
 
-Ensemble run_ensemble(const std::string& file) {
+struct Expect {
+  bool bursts_and_leaves = true;  // bursts at the surface; by 0.3 s at most 10 of its 60 gas particles left
+  std::size_t min_largest = 0;    // in every run, t <= 0.2 s
+};
+
+Ensemble run_ensemble(const std::string& file, const Expect& x) {
   const double R = 0.001 * std::sqrt(60.0 / M_PI);
   Ensemble e;
   for (double c : {0.19, 0.20, 0.21}) {
     e.runs.push_back(run_rise(file, c));
     const auto& s = e.runs.back();
-    // Bursts once the bubble has reached the surface (34 mm; the bubble's top within about its radius of it).
-    EXPECT_GT(s.burst_time, 0.15) << file << " C = " << c;
-    EXPECT_GT(s.burst_height, 0.034 - 2.5 * R) << file << " C = " << c;
-    // After the burst the gas leaves through the surface: by 0.3 s 35-58 of 60 with CSF or none, 9-32 with the
-    // count model (whose bubble bursts later).
-    EXPECT_GT(s.escaped, 5u) << file << " C = " << c;
-    EXPECT_GE(s.min_largest, 40u) << file << " C = " << c;  // mostly one body until it nears the surface
+    if (x.bursts_and_leaves) {
+      // Bursts once the bubble has reached the surface (34 mm; the bubble's top within about its radius of it).
+      EXPECT_GT(s.burst_time, 0.15) << file << " C = " << c;
+      EXPECT_GT(s.burst_height, 0.034 - 2.5 * R) << file << " C = " << c;
+      EXPECT_GE(s.escaped, 50u) << file << " C = " << c;  // the bubble is gone: 54-59 of 60 escaped
+    }
+    EXPECT_GE(s.min_largest, x.min_largest) << file << " C = " << c;
   }
-  const double U = validation::collins_rise_velocity(9.81, R);
-  EXPECT_NEAR(e.mean(&RiseSummary::rise), U, 0.3 * U) << file;
   return e;
 }
 }  // namespace
 
-TEST(BubbleRise, RisesAndBurstsAtTheSurfaceAndTensionKeepsItRounderThanNone) {
-  const auto csf = run_ensemble("scenes/bubble.json");
-  const auto none = run_ensemble("scenes/bubble_no_tension.json");
-  std::printf("ensemble means: CSF circularity %.3f, clusters %.2f, largest >= %.1f; no tension %.3f, %.2f, %.1f\n",
-              csf.mean(&RiseSummary::mean_circularity), csf.mean(&RiseSummary::mean_clusters), csf.mean_min_largest(),
-              none.mean(&RiseSummary::mean_circularity), none.mean(&RiseSummary::mean_clusters),
-              none.mean_min_largest());
-  EXPECT_GT(csf.mean(&RiseSummary::mean_circularity), none.mean(&RiseSummary::mean_circularity));
-  EXPECT_LT(csf.mean(&RiseSummary::mean_clusters), none.mean(&RiseSummary::mean_clusters));
-  EXPECT_GE(csf.mean_min_largest(), 54.0);  // measured 55.3
+TEST(BubbleRise, WithTensionItRisesBurstsAndLeavesWithoutItBreaksUpAndStays) {
+  const double U = validation::collins_rise_velocity(9.81, 0.001 * std::sqrt(60.0 / M_PI));
+  const auto csf = run_ensemble("scenes/bubble.json", {.bursts_and_leaves = true, .min_largest = 40});
+  const auto none = run_ensemble("scenes/bubble_no_tension.json", {.bursts_and_leaves = false});
+  std::printf("ensemble means: CSF rise %.4f m/s, largest >= %.1f, clusters %.2f; no tension %.4f, %.1f, %.2f\n",
+              csf.mean(&RiseSummary::rise), csf.mean_min_largest(), csf.mean(&RiseSummary::mean_clusters),
+              none.mean(&RiseSummary::rise), none.mean_min_largest(), none.mean(&RiseSummary::mean_clusters));
+  EXPECT_NEAR(csf.mean(&RiseSummary::rise), U, 0.15 * U);  // measured +5.6 % (eight runs: +6.7 %)
+  for (const auto& r : none.runs) EXPECT_LE(r.escaped, 40u);  // most of its gas still in the water at 0.3 s
+  EXPECT_LT(none.mean_min_largest(), csf.mean_min_largest() - 5.0);  // measured 40.0 against 50.7
+  EXPECT_LT(none.mean(&RiseSummary::rise), csf.mean(&RiseSummary::rise));  // 0.089 against 0.114 m/s
 }
 
-TEST(BubbleRise, CountModelRisesAndBurstsButShedsMost) {
-  const auto nomura = run_ensemble("scenes/bubble_nomura.json");
-  EXPECT_LE(nomura.mean_min_largest(), 50.0);  // measured 45.0 (CSF 55.3)
+TEST(BubbleRise, CountModelShedsMostAndItsGasStays) {
+  const auto nomura = run_ensemble("scenes/bubble_nomura.json", {.bursts_and_leaves = false});
+  EXPECT_LE(nomura.mean_min_largest(), 35.0);  // measured 25.7 (CSF 50.7)
+  for (const auto& r : nomura.runs) EXPECT_LE(r.escaped, 40u);  // 14-26 escaped by 0.3 s
 }
