@@ -35,6 +35,8 @@
 // where "mps" rises; both then compress the water by tens of percent (docs/bubble.md).
 // Unknowns: the usual PPE particles (fluid and walls near fluid, not Dirichlet); walls have no velocity (M^-1 = 0);
 // dummy walls take no part in either operator, as in the MPS gradient.
+#include <algorithm>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 
@@ -127,7 +129,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
   const double beta = s_.source == SolverSettings::Source::TanakaMasunaga2010 ? s_.mixed_gamma : s_.relaxation;
   b_.resize(Eigen::Index(m));
   x_.resize(Eigen::Index(m));
-  const bool by_position = s_.projection_density == SolverSettings::ProjectionDensity::Position;
+  const bool by_position = s_.projection_density != SolverSettings::ProjectionDensity::Velocity;
   if (by_position) density_rhs_.resize(Eigen::Index(m));
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
@@ -159,18 +161,40 @@ void MpsSolver<D>::correct_projection(double dt) {
     p_.v[i] += dv;
     p_.x[i] += dt * dv;
   }
-  if (s_.projection_density != SolverSettings::ProjectionDensity::Position || row_particle_.empty()) return;
-  // The density correction as a displacement only (no velocity): (A + eps diag A) q = s dt, dx = M^-1 D^T q.
-  SparseMatrix Ae = A_;
+  if (s_.projection_density == SolverSettings::ProjectionDensity::Velocity || row_particle_.empty()) return;
+  // The density correction as a displacement only (no velocity): (A + eps diag A) q = s dt, dx = M^-1 D^T q
+  // ("position"), or with D D^T in place of A = D M^-1 D^T and dx = D^T q ("position_uniform"). Weighted by the
+  // inverse masses the displacement moves a gas particle ~800x as far as a water particle for the same q: at
+  // water/air with mixed_gamma 0.1 that shreds the bubble (largest cluster 13-33 of 60 in single runs), while the
+  // uniform one keeps it (the scenes: >= 43 at Courant 0.19-0.21) with the water's mean n/n0 <= 1.05 away from its
+  // surface; at mixed_gamma 0.01 both leave the water compressed by 11-16 % (docs/bubble.md).
+  const bool uniform = s_.projection_density == SolverSettings::ProjectionDensity::PositionUniform;
+  SparseMatrix Ae;
+  if (uniform) {
+    // A's compressibility term too: alpha / dt^2 on every diagonal, times the heaviest fluid's density (for one
+    // density D D^T = rho A exactly, so the displacement is the inverse-mass one; test ProjectionDensity.*). It keeps
+    // rows with few fluid neighbours (walls at the edge of the gradient's reach) as definite as A keeps them.
+    double rho_max = 0.0;
+    for (const auto& mat : mats_)
+      if (!mat.is_wall) rho_max = std::max(rho_max, mat.density);
+    Ae = SparseMatrix(div_ * div_.transpose());
+    const double alpha = s_.compressibility * rho_max / (dt * dt);
+    if (alpha > 0)
+      for (Eigen::Index r = 0; r < Ae.outerSize(); ++r) Ae.coeffRef(r, r) += alpha;
+  } else {
+    Ae = A_;
+  }
+  Ae.makeCompressed();
   for (Eigen::Index r = 0; r < Ae.outerSize(); ++r) Ae.coeffRef(r, r) *= 1.0 + s_.density_regularisation;
-  // A direct solver is shared with the pressure solve: Ae has A's pattern, so its analysis is reused.
+  // A direct solver is shared with the pressure solve: Ae has A's pattern (D D^T too), so its analysis is reused.
   if (!density_solver_ && !solver_->direct())
     density_solver_ = make_linear_solver(s_.linear_solver, s_.tolerance, s_.max_iterations);
   LinearSolver& density_solver = density_solver_ ? *density_solver_ : *solver_;
   Eigen::VectorXd q = Eigen::VectorXd::Zero(density_rhs_.size());
   const SolveStats st = density_solver.solve(Ae, density_rhs_, q);
   if (!st.converged) throw DivergenceError("the projection's density correction did not converge");
-  const Eigen::VectorXd dx = minv_.cwiseProduct(div_.transpose() * q);
+  const Eigen::VectorXd dx = uniform ? Eigen::VectorXd(div_.transpose() * q)
+                                     : Eigen::VectorXd(minv_.cwiseProduct(div_.transpose() * q));
   for (std::size_t i = 0; i < p_.size(); ++i)
     if (vel_index_[i] >= 0) p_.x[i] += dx.segment<D>(Eigen::Index(vel_index_[i]) * D);
 }

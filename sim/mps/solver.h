@@ -66,7 +66,9 @@ struct SolverSettings {
   // Projection only: where the density source acts. "velocity": s enters D u = s (default). "position": D u = 0
   // exactly and the number density is corrected by a displacement M^-1 D^T q with (A + eps diag A) q = s dt,
   // eps = density_regularisation, which bounds the part of s that no displacement can reach.
-  enum class ProjectionDensity { Velocity, Position };
+  // "position_uniform": the same displacement without the inverse masses, D^T q with (D D^T + eps diag) q = s dt: a
+  // geometric repair of the particle distribution that moves gas and liquid alike (docs/bubble.md).
+  enum class ProjectionDensity { Velocity, Position, PositionUniform };
   ProjectionDensity projection_density = ProjectionDensity::Velocity;
   // Projection only: the divergence D (and so the gradient -D^T). "mps": the MPS divergence of Koshizuka & Oka
   // (1996) in every row. "corrected": every row with the shape correction of sim/mps/projection.cpp (exact for

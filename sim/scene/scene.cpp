@@ -50,8 +50,12 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
                                                                                       : S::PpeDensity::PairMean;
   s.ppe_operator = p.choice("ppe_operator", "laplacian", {"laplacian", "projection"}) == "projection"
                        ? S::PpeOperator::Projection : S::PpeOperator::Laplacian;
-  s.projection_density = p.choice("projection_density", "velocity", {"velocity", "position"}) == "position"
-                             ? S::ProjectionDensity::Position : S::ProjectionDensity::Velocity;
+  {
+    const auto pd = p.choice("projection_density", "velocity", {"velocity", "position", "position_uniform"});
+    s.projection_density = pd == "position"           ? S::ProjectionDensity::Position
+                           : pd == "position_uniform" ? S::ProjectionDensity::PositionUniform
+                                                      : S::ProjectionDensity::Velocity;
+  }
   {
     const auto pd =
         p.choice("projection_divergence", "mps", {"mps", "corrected", "corrected_liquid", "corrected_bulk"});

@@ -28,6 +28,15 @@ BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval
       BubbleMetrics m = measure_bubbles(sim.solver().particles(), gas, scene.l0, scene.bubble.cluster_link * scene.l0,
                                       &sim.solver().pending_removal());
       m.time = sim.time();
+      {
+        const auto& p = sim.solver().particles();
+        const double n0 = sim.solver().lattice_n().n0;
+        double sum = 0.0;
+        std::size_t cnt = 0;
+        for (std::size_t i = 0; i < p.size(); ++i)
+          if (p.type[i] == ParticleType::Fluid && !gas[p.material[i]] && p.n[i] >= 0.97 * n0) { sum += p.n[i]; ++cnt; }
+        if (cnt > 0) r.liquid_density_peak = std::max(r.liquid_density_peak, sum / (double(cnt) * n0));
+      }
       const auto* screen = sim.water_screen();
       m.escaped_total = screen ? screen->escaped() : 0;
       if (screen && r.burst_time < 0 && screen->burst_time() >= 0) {

@@ -17,7 +17,7 @@
 using namespace mpsfx;
 
 namespace {
-nlohmann::json taylor_green_json(const std::string& divergence) {
+nlohmann::json taylor_green_json(const std::string& divergence, const std::string& density) {
   auto j = nlohmann::json::parse(R"({
     "name": "taylor_green", "dimension": 2, "l0": 0.05, "gravity": [0, 0],
     "domain": {"min": [-0.3, -0.3], "max": [1.3, 1.3]},
@@ -34,6 +34,7 @@ nlohmann::json taylor_green_json(const std::string& divergence) {
                "max_velocity": 10}
   })");
   j["solver"]["projection_divergence"] = divergence;
+  j["solver"]["projection_density"] = density;
   return j;
 }
 
@@ -45,8 +46,8 @@ double kinetic_energy(const mps::Particles<2>& p, double rho, double l0) {
 }
 
 // Kinetic energy left after 0.25 s, as a fraction of the initial one.
-double taylor_green_energy_left(const std::string& divergence) {
-  Simulation<2> sim(test::scene_from(taylor_green_json(divergence)));
+double taylor_green_energy_left(const std::string& divergence, const std::string& density = "position") {
+  Simulation<2> sim(test::scene_from(taylor_green_json(divergence, density)));
   auto& p = sim.solver().particles();
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.type[i] == ParticleType::Fluid) {
@@ -75,4 +76,14 @@ TEST(ProjectionDivergence, CorrectedLiquidWithoutGasIsCorrected) {
 // the bubble scenes use: BubbleRise.* measure it.)
 TEST(ProjectionDivergence, CorrectedBulkWithoutGasIsCorrected) {
   EXPECT_EQ(taylor_green_energy_left("corrected_bulk"), taylor_green_energy_left("corrected"));
+}
+
+// One density: M = rho I, so the inverse-mass displacement M^-1 D^T q with (D M^-1 D^T + eps diag) q = s dt and the
+// uniform one D^T q with (D D^T + eps diag) q = s dt are the same displacement, up to rounding.
+TEST(ProjectionDensity, PositionUniformIsPositionForOneDensity) {
+  for (const char* divergence : {"mps", "corrected"}) {
+    const double mass = taylor_green_energy_left(divergence, "position");
+    const double uniform = taylor_green_energy_left(divergence, "position_uniform");
+    EXPECT_NEAR(uniform, mass, 1e-9 * mass) << divergence;
+  }
 }
