@@ -1,6 +1,6 @@
-// Bubble goldens (issue 5): scenes/bubble.json simulated to 0.22 s by `mpsfx simulate`, surfaced by `mpsfx
+// Bubble goldens (issue 5): scenes/bubble.json simulated to 0.25 s by `mpsfx simulate`, surfaced by `mpsfx
 // surface` and path-traced by `mpsfx render` at 120x160, 16 spp; `mpsfx imgdiff` compares a mid-rise frame
-// (t = 0.12 s) and the frame just after the burst (t = 0.21 s; the burst is at 0.199 s) with
+// (t = 0.12 s) and the frame just after the burst (t = 0.23 s; the burst is at 0.216 s) with
 // tests/golden/bubble_{rise,burst}.png. So a change in the simulation, the surfacing or the rendering that alters
 // the picture fails here. The same frame of bubble_no_tension.json (different physics, same camera) must fail the
 // burst comparison by a margin, which shows the threshold catches a change of the physics.
@@ -10,8 +10,8 @@
 // golden's: Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident
 // water-cavity and air surfaces make it sensitive to which surface of a tie a kernel reports (frame 12 at these
 // settings moved by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). The
-// no-tension burst frame differs by 0.067 (measured 2026-12-18 with the scenes' "corrected_bulk" divergence; 0.055
-// before), more than 6 times the threshold.
+// no-tension burst frame differs by 0.073 (measured 2026-12-18 with the scenes' "corrected_bulk" divergence and
+// uniform density correction: its broken bubble is still in the water; 0.055 before), 7 times the threshold.
 // Refresh deliberately with scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
 
@@ -39,9 +39,9 @@ struct Scratch : mpsfx::test::ScratchDir {
   Scratch() : ScratchDir("mpsfx_golden_bubble_") {}
 };
 
-// Simulates `scene` to 0.22 s in dir and renders frames 12 and 21; returns their paths.
+// Simulates `scene` to 0.25 s in dir and renders frames 12 and 23; returns their paths.
 std::vector<fs::path> render_bubble(const fs::path& dir, const std::string& scene) {
-  auto r = run_mpsfx(fmt::format("simulate {} -o {} --until 0.22 --threads 2 -q", (kSource / scene).string(),
+  auto r = run_mpsfx(fmt::format("simulate {} -o {} --until 0.25 --threads 2 -q", (kSource / scene).string(),
                                  dir.string()),
                      dir);
   EXPECT_EQ(r.status, 0) << r.err;
@@ -49,7 +49,7 @@ std::vector<fs::path> render_bubble(const fs::path& dir, const std::string& scen
   EXPECT_TRUE(fs::exists(dir / "bubble_metrics.csv"));
   EXPECT_TRUE(fs::exists(dir / "bubble_metrics.png"));
   std::vector<fs::path> out;
-  for (int f : {12, 21}) {
+  for (int f : {12, 23}) {
     r = run_mpsfx(fmt::format("surface {} --frames {} --threads 2", dir.string(), f), dir);
     EXPECT_EQ(r.status, 0) << r.err;
     r = run_mpsfx(fmt::format("render {} --frames {} --size 120x160 --spp 16 --threads 2", dir.string(), f), dir);

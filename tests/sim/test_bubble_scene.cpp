@@ -132,20 +132,22 @@ TEST(BubbleScene, MetricsCsvBesideTheCache) {
 // Density-ratio sweep on the bubble without tension, for the PPE operator (the MPS Laplacian or the exact
 // projection) and its density weighting (pair_mean with interface smoothing, or each particle's own density):
 // each run either survives 0.03 s or stops with a DivergenceError (never NaN in the state, never another error).
-// The projection is run with both of its density restorations (projection_density "position", the scenes'
-// default, and "velocity").
+// The projection is run with both of its density restorations: projection_density "position_uniform" with the
+// scenes' mixed_gamma 0.1 (their default since 2026-12-18) and "velocity" with 0.01 (a velocity source of 0.1
+// diverges: docs/bubble.md); the Laplacian PPE keeps 0.01 too.
 // Measured (2026-12-17): laplacian + pair_mean survives ratios 1 and 10 and diverges at 100 and 1000 (~0.02 s);
 // projection + pair_mean survives all four in either mode; projection + own densities with the velocity source
-// diverges at 1000 (0.024 s) and with the position correction survives.
+// diverges at 1000 (0.024 s) and with the position correction survives. 2026-12-18 with "position_uniform":
+// the same outcomes (see the printed table).
 TEST(BubbleStability, DensityRatioSweepIsDetected) {
   auto base = test::load_repo_scene("scenes/bubble_no_tension.json").json;
   base.erase("bubble");
-  struct Config { std::string op, density, mode; };
-  const std::vector<Config> configs = {{"laplacian", "pair_mean", ""},
-                                       {"projection", "pair_mean", "position"},
-                                       {"projection", "own", "velocity"},
-                                       {"projection", "pair_mean", "velocity"},
-                                       {"projection", "own", "position"}};
+  struct Config { std::string op, density, mode; double gamma; };
+  const std::vector<Config> configs = {{"laplacian", "pair_mean", "", 0.01},
+                                       {"projection", "pair_mean", "position_uniform", 0.1},
+                                       {"projection", "own", "velocity", 0.01},
+                                       {"projection", "pair_mean", "velocity", 0.01},
+                                       {"projection", "own", "position_uniform", 0.1}};
   std::vector<std::vector<double>> survived_until(configs.size());
   for (std::size_t c = 0; c < configs.size(); ++c)
     for (double ratio : {1.0, 10.0, 100.0, 1000.0}) {
@@ -154,6 +156,7 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
       j["solver"]["ppe_operator"] = configs[c].op;
       j["solver"]["ppe_density"] = configs[c].density;
       if (!configs[c].mode.empty()) j["solver"]["projection_density"] = configs[c].mode;
+      j["solver"]["mixed_gamma"] = configs[c].gamma;
       if (configs[c].op == "laplacian") {  // the Laplacian operator's own settings (as before the projection)
         j["solver"]["re_laplacian"] = 3.1;
         j["solver"]["shifting"] = 0.0;
@@ -169,7 +172,7 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
       if (outcome == "survived") {
         for (const auto& x : sim.solver().particles().x) ASSERT_TRUE(x.allFinite());
       }
-      std::printf("density ratio %6.0f, %-10s + %-9s %-8s: %s at t = %.4f s (%ld steps)\n", ratio,
+      std::printf("density ratio %6.0f, %-10s + %-9s %-16s: %s at t = %.4f s (%ld steps)\n", ratio,
                   configs[c].op.c_str(), configs[c].density.c_str(), configs[c].mode.c_str(), outcome.c_str(),
                   sim.time(), sim.solver().steps());
       if (ratio == 1.0) {
@@ -177,7 +180,7 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
       }
       survived_until[c].push_back(sim.time());
     }
-  // The default (projection + pair_mean, position) survives every ratio, as do the velocity mode with smoothed
+  // The default (projection + pair_mean, position_uniform) survives every ratio, as do the velocity mode with smoothed
   // densities and the position mode with the particles' own; the Laplacian PPE fails at water/air, and so does the
   // velocity mode with the particles' own densities.
   for (std::size_t c : {1u, 3u, 4u})
