@@ -29,10 +29,11 @@
 // gradient stays -D^T, so the correction is still an M-orthogonal projection: it never adds kinetic energy.
 // Which rows: "corrected" all; "corrected_liquid" all but the gas particles' (corrected gas rows let water flood a
 // bubble of air); "corrected_bulk" only those of non-gas particles with no gas particle within re_gradient, so both
-// sides of a liquid-gas interface keep the MPS form. At water/air that keeps the bubble in one body far better than
-// "corrected_liquid" (smallest largest cluster 41-55 of 60 against 44-45) while the bulk water flows round it
-// unlocked (rise 0.115 m/s against Collins' 0.108; "mps" 0.088). At half that spacing (0.5 mm) the bubble stalls
-// where "mps" rises; both then compress the water by tens of percent (docs/bubble.md).
+// sides of a liquid-gas interface keep the MPS form. At water/air (l0 = 1 mm, eight runs with the inverse-mass
+// density correction) that keeps the bubble in one body better than "corrected_liquid" (smallest largest cluster
+// 41-55 of 60 against 44-45) while the bulk water flows round it unlocked (rise 0.115 m/s against Collins' 0.108;
+// "mps" 0.088, and with "mps" the bubble without tension held together as well as with it). At 0.5 mm the bubble
+// stalls or splits (docs/bubble.md).
 // Unknowns: the usual PPE particles (fluid and walls near fluid, not Dirichlet); walls have no velocity (M^-1 = 0);
 // dummy walls take no part in either operator, as in the MPS gradient.
 #include <algorithm>
@@ -172,7 +173,7 @@ void MpsSolver<D>::correct_projection(double dt) {
   SparseMatrix Ae;
   if (uniform) {
     // A's compressibility term too: alpha / dt^2 on every diagonal, times the heaviest fluid's density (for one
-    // density D D^T = rho A exactly, so the displacement is the inverse-mass one; test ProjectionDensity.*). It keeps
+    // density this matrix is rho A, so the displacement is the inverse-mass one; test ProjectionDensity.*). It keeps
     // rows with few fluid neighbours (walls at the edge of the gradient's reach) as definite as A keeps them.
     double rho_max = 0.0;
     for (const auto& mat : mats_)
