@@ -223,13 +223,17 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
 
     std::size_t tris = 0, empties = 0;
     for (const auto& s : surfaces) {
-      if (s.particles == 0) {
+      if (s.particles == 0 || s.mesh.triangle_count() == 0) {
         ++empties;
         std::lock_guard<std::mutex> lock(mutex);
         ++empty_count[s.name];
         if (warned_empty.insert(s.name).second)
-          warn(fmt::format("{}: {}: material '{}' has no particles; its mesh and level set are empty (warned once "
-                           "per material)", file.string(), where, s.name));
+          warn(s.particles == 0
+                   ? fmt::format("{}: {}: material '{}' has no particles; its mesh and level set are empty (warned "
+                                 "once per material)", file.string(), where, s.name)
+                   : fmt::format("{}: {}: material '{}' has {} particles but no surface (too few or too scattered "
+                                 "to survive the smoothing); its mesh is empty (warned once per material)",
+                                 file.string(), where, s.name, s.particles));
       }
       const std::vector<std::string> comments = {
           "mpsfx surface", fmt::format("material {}", s.name), fmt::format("frame {} time {}", r.index, f.time),
@@ -290,7 +294,7 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
   if (error) std::rethrow_exception(error);
 
   for (const auto& [name, n] : empty_count)
-    if (n > 1) warn(fmt::format("material '{}' had no particles in {} frames", name, n));
+    if (n > 1) warn(fmt::format("material '{}' had an empty mesh in {} frames", name, n));
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.finish(fmt::format("{} frames, {} meshes ({} triangles){} in {}", report.frames, report.meshes + report.solid_meshes,
                               report.triangles, report.empty_meshes ? fmt::format(", {} empty", report.empty_meshes) : "",
