@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "sim/diagnostics/interior_density.h"
 #include "sim/scene/interfaces.h"
 #include "sim/simulation.h"
 #include "sim/util/error.h"
@@ -30,12 +31,9 @@ BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval
       m.time = sim.time();
       {
         const auto& p = sim.solver().particles();
-        const double n0 = sim.solver().lattice_n().n0;
-        double sum = 0.0;
-        std::size_t cnt = 0;
-        for (std::size_t i = 0; i < p.size(); ++i)
-          if (p.type[i] == ParticleType::Fluid && !gas[p.material[i]] && p.n[i] >= 0.97 * n0) { sum += p.n[i]; ++cnt; }
-        if (cnt > 0) r.liquid_density_peak = std::max(r.liquid_density_peak, sum / (double(cnt) * n0));
+        const double n = interior_mean_density(p, sim.solver().lattice_n().n0,
+                                               [&](std::size_t i) { return !gas[p.material[i]]; });
+        r.liquid_density_peak = std::max(r.liquid_density_peak, n);
       }
       const auto* screen = sim.water_screen();
       m.escaped_total = screen ? screen->escaped() : 0;

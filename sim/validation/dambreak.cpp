@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "sim/diagnostics/interior_density.h"
 #include "sim/util/error.h"
 
 namespace mpsfx::validation {
@@ -49,20 +50,19 @@ DamBreakMetrics run_dambreak(const SceneSpec& scene, const std::filesystem::path
       m.stats.t_solve += rs.t_solve;
       m.stats.t_neighbors += rs.t_neighbors;
       m.stats.ppe_iterations += rs.ppe_iterations;
-      double xf = 0.0, h = 0.0, sum = 0.0;
-      int cnt = 0;
+      double xf = 0.0, h = 0.0;
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (p.type[i] != ParticleType::Fluid) continue;
         xf = std::max(xf, p.x[i][0]);
         if (p.x[i][0] < box.min[0] + l0) h = std::max(h, p.x[i][1]);
-        if (p.n[i] > 0.97 * n0) { sum += p.n[i]; ++cnt; }
       }
+      const double interior_n = interior_mean_density(p, n0);
       m.t.push_back(sim.time());
       m.Z.push_back((xf + 0.5 * l0 - box.min[0]) / m.a);
       m.H.push_back((h + 0.5 * l0 - box.min[1]) / height_norm);
-      if (cnt) {
-        m.interior_n_min = std::min(m.interior_n_min, sum / cnt / n0);
-        m.interior_n_max = std::max(m.interior_n_max, sum / cnt / n0);
+      if (interior_n > 0) {
+        m.interior_n_min = std::min(m.interior_n_min, interior_n);
+        m.interior_n_max = std::max(m.interior_n_max, interior_n);
       }
     }
   } catch (const DivergenceError& e) {

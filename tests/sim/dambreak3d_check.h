@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "scene_fixtures.h"
+#include "sim/diagnostics/interior_density.h"
 
 namespace mpsfx::test {
 
@@ -26,11 +27,7 @@ inline void check_dambreak3d(const char* file, std::size_t max_left = 0) {
     const RunStats r = sim.advance_to(0.05 * k);
     total.steps += r.steps;
     total.wall_seconds += r.wall_seconds;
-    double sum = 0;
-    int cnt = 0;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.type[i] == ParticleType::Fluid && p.n[i] > 0.97 * n0) { sum += p.n[i]; ++cnt; }
-    worst_n = std::max(worst_n, sum / cnt / n0);
+    worst_n = std::max(worst_n, interior_mean_density(p, n0));
     if (k == 10) front_05 = front_position(p, scene.l0) - scene.fluids[0].box.min[0];
   }
   const double front_1 = front_position(p, scene.l0);
