@@ -40,6 +40,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
+#include <fmt/format.h>
 
 #include "sim/mps/solver.h"
 #include "sim/util/error.h"
@@ -80,20 +81,23 @@ void MpsSolver<D>::assemble_projection(double dt) {
       f(j, d, r2);
     }
   };
+  std::vector<Mat> Cs(m, Mat::Identity() * double(D));
+  std::vector<char> shaped_row(m, 0), closable_row(m, 0);
   for (std::size_t r = 0; r < m; ++r) {
     const auto k = row_particle_[r];
-    Mat C = Mat::Identity() * double(D);
+    Mat& C = Cs[r];
     bool shaped = false;  // false: the MPS row, computed exactly as before the correction existed (bit for bit)
     using PD = SolverSettings::ProjectionDivergence;
     const bool gas_row = is_fluid(k) && mats_[p_.material[k]].gas;
-    bool full = p_.n[k] >= s_.surface_threshold * cn_.n0;
+    bool open = false;      // a free-surface (Dirichlet) particle within re_gradient
     bool gas_near = false;  // a gas particle within re_gradient (corrected_bulk leaves such rows MPS)
-    for (auto q = nl_.begin(k); full && q < nl_.end(k); ++q) {
+    for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
       const auto j = nl_.index[q];
       if (!is_fluid(j) || (p_.x[j] - p_.x[k]).squaredNorm() >= re2) continue;
-      full = !surface_[j];
+      open = open || surface_[j];
       gas_near = gas_near || mats_[p_.material[j]].gas;
     }
+    const bool full = !open && p_.n[k] >= s_.surface_threshold * cn_.n0;
     if (full && (mode == PD::Corrected || (mode == PD::CorrectedLiquid && !gas_row) ||
                  (mode == PD::CorrectedBulk && !gas_row && !gas_near))) {
       Mat B = Mat::Zero();
@@ -106,10 +110,69 @@ void MpsSolver<D>::assemble_projection(double dt) {
         shaped = true;
       }
     }
+    shaped_row[r] = shaped;
+    closable_row[r] = !open && is_fluid(k);
+  }
+  // Closed control volumes (projection_closure "zero_sum"). MPS pair vectors e_kj are antisymmetric, but their sum
+  // s_k over a row vanishes only on a symmetric neighbourhood, so -D^T (the momentum-conserving gradient) pushes a
+  // particle with s_k != 0 even where the pressure is uniform, by 2 p s_k: at water/air the gas, 800x lighter, is
+  // kicked by the hydrostatic pressure it sits in as soon as it leaves the lattice, and the projection stops carrying
+  // the water above it (docs/bubble.md). Each pair vector gets the antisymmetric correction -omega_kj (c_k - c_j),
+  // omega_kj = (d/n0) w_kj / |r_kj|, with c the solution of the graph-Laplacian system sum_j omega_kj (c_k - c_j) =
+  // s_k on the closed rows: the MPS (unshaped) rows of fluid particles with no free-surface particle within
+  // re_gradient, c = 0 elsewhere (walls, the free surface's neighbours, whose truncated sums are the surface's
+  // normal). Every closed row then sums to zero, so -D^T p vanishes for a uniform p wherever all the rows round a
+  // particle are closed (test ProjectionClosure.*), and the sum of D over a closed region telescopes to its boundary
+  // pairs (a discrete divergence theorem). D u of a uniform u stays 0 (D acts on differences). One sparse LDLT
+  // factorisation a step (the graph Laplacian is symmetric positive definite where a closed row touches c = 0).
+  std::vector<Vec> closure;
+  if (s_.projection_closure == SolverSettings::ProjectionClosure::ZeroSum) {
+    std::vector<int> in(m, -1);
+    std::vector<std::uint32_t> members;
+    std::vector<int> row_of(n, -1);
+    for (std::size_t r = 0; r < m; ++r) row_of[row_particle_[r]] = int(r);
+    for (std::size_t r = 0; r < m; ++r)
+      if (!shaped_row[r] && closable_row[r]) { in[r] = int(members.size()); members.push_back(std::uint32_t(r)); }
+    if (!members.empty()) {
+      std::vector<Eigen::Triplet<double>> lt;
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(Eigen::Index(members.size()), D);
+      for (std::size_t q = 0; q < members.size(); ++q) {
+        const auto k = row_particle_[members[q]];
+        double diag = 0.0;
+        for_pairs(k, [&](auto j, const Vec& d, double r2) {
+          const double w = weight(std::sqrt(r2), cg_.re);
+          const Vec e = (c * w / r2) * d;
+          for (int a = 0; a < D; ++a) rhs(Eigen::Index(q), a) += e[a];
+          const double om = c * w / std::sqrt(r2);
+          diag += om;
+          const int rj = row_of[j];
+          if (rj >= 0 && in[rj] >= 0) lt.emplace_back(int(q), in[rj], -om);
+        });
+        // A component of closed rows touching no c = 0 row (none seen in practice) would leave L singular with a
+        // consistent right-hand side (its pair vectors cancel in the sum); the relative 1e-12 keeps it definite.
+        lt.emplace_back(int(q), int(q), diag * (1.0 + 1e-12));
+      }
+      SparseMatrix L(Eigen::Index(members.size()), Eigen::Index(members.size()));
+      L.setFromTriplets(lt.begin(), lt.end());
+      Eigen::SimplicialLDLT<SparseMatrix> ldlt(L);
+      const Eigen::MatrixXd cs = ldlt.solve(rhs);
+      if (ldlt.info() != Eigen::Success || !cs.allFinite())
+        throw DivergenceError(fmt::format("step {}, t = {:.6g} s: the projection's zero-sum closure could not be solved "
+                                          "({} closed rows)", steps_ + 1, time_, members.size()));
+      closure.assign(n, Vec::Zero());
+      for (std::size_t q = 0; q < members.size(); ++q)
+        for (int a = 0; a < D; ++a) closure[row_particle_[members[q]]][a] = cs(Eigen::Index(q), a);
+    }
+  }
+  for (std::size_t r = 0; r < m; ++r) {
+    const auto k = row_particle_[r];
+    const Mat& C = Cs[r];
+    const bool shaped = shaped_row[r];
     Vec sum = Vec::Zero();
     for_pairs(k, [&](auto j, const Vec& d, double r2) {
-      const Vec e = shaped ? Vec((weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d))
-                           : Vec((c * weight(std::sqrt(r2), cg_.re) / r2) * d);
+      Vec e = shaped ? Vec((weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d))
+                     : Vec((c * weight(std::sqrt(r2), cg_.re) / r2) * d);
+      if (!shaped && !closure.empty()) e -= (c * weight(std::sqrt(r2), cg_.re) / std::sqrt(r2)) * (closure[k] - closure[j]);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);

@@ -79,6 +79,10 @@ struct SolverSettings {
   // the MPS form (the water/air bubble scenes: docs/bubble.md). Without gas both are "corrected".
   enum class ProjectionDivergence { Mps, Corrected, CorrectedLiquid, CorrectedBulk };
   ProjectionDivergence projection_divergence = ProjectionDivergence::Mps;
+  // Projection only: "zero_sum" closes the MPS rows' control volumes (sim/mps/projection.cpp): a uniform pressure
+  // then pushes no particle and the divergence obeys a discrete divergence theorem. "none": the MPS pair vectors.
+  enum class ProjectionClosure { None, ZeroSum };
+  ProjectionClosure projection_closure = ProjectionClosure::None;
   double density_regularisation = 0.1;
   double shifting = 0.0;  // C of the Fickian particle shift (solver.cpp shift_particles); 0 = off  // eps: projection matrix + eps x the Laplacian PPE matrix
   // Interface density smoothing (two_phase.h, pair_mean only): a particle's own density weighs like this many
@@ -206,6 +210,10 @@ public:
   void detect_surface();
   void assemble_ppe(double dt);
   SolveStats solve_ppe();
+  // The projection's divergence D of the last step (PPE rows x D * velocity unknowns; empty for the Laplacian PPE)
+  // and the velocity unknown of particle i (-1: none), for tests of the operator.
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& projection_divergence_matrix() const { return div_; }
+  const std::vector<int>& projection_velocity_index() const { return vel_index_; }
 
 private:
   bool is_fluid(std::size_t j) const { return p_.type[j] == ParticleType::Fluid; }

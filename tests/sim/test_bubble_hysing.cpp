@@ -45,19 +45,25 @@ TEST(HysingRisingBubble, ApproachesTheBenchmarkUnderRefinement) {
 // chaotic at the level of rounding: the same formulas with the gas rows' products in another order gave 0.2493
 // (+3.1 %), 1.0812 (-0.0 %), hence tolerances of 10 % and 8 %. At l0 = 0.0354 (not run here, 77 s; that other
 // rounding): 0.2239 (-7.4 %), 1.0206 (-5.6 %).
+// Most of the MPS divergence's lag is its open rows, not the strain locking: with projection_closure "zero_sum" (rows
+// summing to zero, so a uniform pressure pushes nothing) the MPS divergence gives 0.2651 (+9.7 %), 1.1596 (+7.2 %)
+// (2026-12-23).
 TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   const double v_ref = 0.2417, y_ref = 1.0813;
   auto j = test::load_repo_scene("scenes/rising_bubble_hysing.json").json;
   j["solver"]["ppe_operator"] = "projection";
   j["solver"]["projection_density"] = "position";
-  double v[2], y[2];
+  struct Config { const char* divergence; const char* closure; };
+  const Config configs[] = {{"mps", "none"}, {"corrected_liquid", "none"}, {"mps", "zero_sum"}};
+  double v[3], y[3];
   int k = 0;
-  for (const char* divergence : {"mps", "corrected_liquid"}) {
-    j["solver"]["projection_divergence"] = divergence;
+  for (const auto& c : configs) {
+    j["solver"]["projection_divergence"] = c.divergence;
+    j["solver"]["projection_closure"] = c.closure;
     const auto r = validation::run_bubble_rise(test::scene_from(j), 3.0, 0.05, 0.5, 3.0);
-    ASSERT_FALSE(r.diverged) << divergence << ": " << r.diagnosis;
-    std::printf("Hysing test case 1, projection, divergence %s: largest rise velocity %.4f (%+.1f%%), height at t = 3 "
-                "%.4f (%+.1f%%), %ld steps\n", divergence, r.max_rise_velocity,
+    ASSERT_FALSE(r.diverged) << c.divergence << " " << c.closure << ": " << r.diagnosis;
+    std::printf("Hysing test case 1, projection, divergence %s, closure %s: largest rise velocity %.4f (%+.1f%%), "
+                "height at t = 3 %.4f (%+.1f%%), %ld steps\n", c.divergence, c.closure, r.max_rise_velocity,
                 100 * (r.max_rise_velocity - v_ref) / v_ref, r.final_gas_height,
                 100 * (r.final_gas_height - y_ref) / y_ref, r.steps);
     EXPECT_EQ(r.frames.back().gas_particles, r.frames.front().gas_particles);
@@ -67,4 +73,8 @@ TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   EXPECT_LT(v[0], 0.5 * v_ref);                      // the locking
   EXPECT_LT(std::abs(v[1] - v_ref) / v_ref, 0.10);
   EXPECT_LT(std::abs(y[1] - y_ref) / y_ref, 0.08);
+  // The MPS divergence with closed rows: not locked (measured +9.7 %, +7.2 %; the Laplacian PPE +17.7 %, +9.9 % at
+  // this resolution).
+  EXPECT_LT(std::abs(v[2] - v_ref) / v_ref, 0.15);
+  EXPECT_LT(std::abs(y[2] - y_ref) / y_ref, 0.11);
 }

@@ -232,3 +232,60 @@ TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
   EXPECT_GT(exposed, 0u) << "the rule was not exercised";
   EXPECT_EQ(dirichlet, 0u);
 }
+
+// The water over an air bubble must stand under gravity. With the MPS rows (projection_closure "none") it did not
+// at water/air: once the gas left the lattice (from step 3) a uniform pressure pushed every particle whose row no
+// longer summed to zero, the gas 833x lighter than water was kicked by the hydrostatic pressure it sits in, and the
+// projection stopped carrying the column. Measured (2026-12-23, bubble.json; none / zero_sum): at 2 ms the pressure
+// 14 mm under the surface 18 / 138 Pa (rho g (H - y) = 137 Pa); at 20 ms the mean vertical velocity of all the fluid
+// (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor) -0.072 / +0.002 m/s
+// against free fall's -g t = -0.196, and the gas compressed to n/n0 1.15 / 1.05.
+// Later the zero-sum pressure's level drifts (14 mm deep: 27 Pa at 20 ms) while the column still stands: with rows
+// and columns summing to zero round the bubble, a uniform offset there moves nothing, so the per-particle pressure
+// level is not a measure of the support (docs/bubble.md).
+TEST(BubbleStability, WaterOverAnAirBubbleStaysHydrostatic) {
+  struct Column { double p_mid_2ms, vy_20ms, gas_n_20ms; };
+  auto column = [](const std::string& closure) {
+    auto j = test::load_repo_scene("scenes/bubble.json").json;
+    j["solver"]["projection_closure"] = closure;
+    Simulation<2> sim(test::scene_from(j));
+    const auto& p = sim.solver().particles();
+    const auto& mats = sim.solver().materials();
+    Column c{};
+    sim.advance_to(0.002);
+    double pm = 0.0;
+    std::size_t nm = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid && !mats[p.material[i]].gas && std::abs(p.x[i][1] - 0.020) < 0.0025) {
+        pm += p.p[i];  // a band across the tank over the bubble
+        ++nm;
+      }
+    c.p_mid_2ms = pm / double(nm);
+    sim.advance_to(0.02);
+    double vy = 0.0, gn = 0.0;
+    std::size_t nf = 0, ng = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      vy += p.v[i][1];
+      ++nf;
+      if (mats[p.material[i]].gas) {
+        gn += p.n[i];
+        ++ng;
+      }
+    }
+    c.vy_20ms = vy / double(nf);
+    c.gas_n_20ms = gn / double(ng) / sim.solver().lattice_n().n0;
+    return c;
+  };
+  const double hydro = 1000.0 * 9.81 * (0.034 - 0.020);
+  const Column none = column("none"), closed = column("zero_sum");
+  std::printf("none / zero_sum: pressure at y = 20 mm, 2 ms %.1f / %.1f Pa (hydrostatic %.1f); mean fluid vy at 20 ms "
+              "%.4f / %.4f m/s (free fall -0.196); gas n/n0 %.3f / %.3f\n", none.p_mid_2ms, closed.p_mid_2ms, hydro,
+              none.vy_20ms, closed.vy_20ms, none.gas_n_20ms, closed.gas_n_20ms);
+  EXPECT_NEAR(closed.p_mid_2ms, hydro, 0.05 * hydro);
+  EXPECT_NEAR(closed.vy_20ms, 0.0, 0.1 * 9.81 * 0.02);
+  EXPECT_LT(closed.gas_n_20ms, 1.08);
+  // The defect the closure removes: the column falls.
+  EXPECT_LT(none.p_mid_2ms, 0.5 * hydro);
+  EXPECT_LT(none.vy_20ms, -0.25 * 9.81 * 0.02);
+}

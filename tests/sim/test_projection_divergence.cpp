@@ -17,7 +17,8 @@
 using namespace mpsfx;
 
 namespace {
-nlohmann::json taylor_green_json(const std::string& divergence, const std::string& density) {
+nlohmann::json taylor_green_json(const std::string& divergence, const std::string& density,
+                                 const std::string& closure = "none") {
   auto j = nlohmann::json::parse(R"({
     "name": "taylor_green", "dimension": 2, "l0": 0.05, "gravity": [0, 0],
     "domain": {"min": [-0.3, -0.3], "max": [1.3, 1.3]},
@@ -35,6 +36,7 @@ nlohmann::json taylor_green_json(const std::string& divergence, const std::strin
   })");
   j["solver"]["projection_divergence"] = divergence;
   j["solver"]["projection_density"] = density;
+  j["solver"]["projection_closure"] = closure;
   return j;
 }
 
@@ -46,8 +48,9 @@ double kinetic_energy(const mps::Particles<2>& p, double rho, double l0) {
 }
 
 // Kinetic energy left after 0.25 s, as a fraction of the initial one.
-double taylor_green_energy_left(const std::string& divergence, const std::string& density = "position") {
-  Simulation<2> sim(test::scene_from(taylor_green_json(divergence, density)));
+double taylor_green_energy_left(const std::string& divergence, const std::string& density = "position",
+                                const std::string& closure = "none") {
+  Simulation<2> sim(test::scene_from(taylor_green_json(divergence, density, closure)));
   auto& p = sim.solver().particles();
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.type[i] == ParticleType::Fluid) {
@@ -62,9 +65,14 @@ double taylor_green_energy_left(const std::string& divergence, const std::string
 
 TEST(ProjectionDivergence, CorrectedKeepsATaylorGreenCellsEnergyTheMpsFormLocks) {
   const double mps = taylor_green_energy_left("mps"), corrected = taylor_green_energy_left("corrected");
-  std::printf("Taylor-Green cell, energy left after 0.25 s: MPS divergence %.3f, corrected %.3f\n", mps, corrected);
+  const double closed = taylor_green_energy_left("mps", "position", "zero_sum");
+  std::printf("Taylor-Green cell, energy left after 0.25 s: MPS divergence %.3f, corrected %.3f, MPS with closed rows "
+              "%.3f\n", mps, corrected, closed);
   EXPECT_LT(mps, 0.35);        // measured 0.214: the locking
   EXPECT_GT(corrected, 0.85);  // measured 0.898
+  // projection_closure "zero_sum" (below) removes most of it: measured 0.728 (2026-12-23). Part of what held the MPS
+  // divergence back was its open rows (a uniform pressure pushing strained particles), not the strain locking alone.
+  EXPECT_GT(closed, 0.6);
 }
 
 // One fluid and no gas: "corrected_liquid" corrects every row, so it is "corrected" bit for bit.
@@ -86,4 +94,47 @@ TEST(ProjectionDensity, PositionUniformIsPositionForOneDensity) {
     const double uniform = taylor_green_energy_left(divergence, "position_uniform");
     EXPECT_NEAR(uniform, mass, 1e-9 * mass) << divergence;
   }
+}
+
+// projection_closure "zero_sum": on a strained arrangement the MPS rows no longer sum to zero, so the gradient -D^T
+// of a uniform pressure pushes particles (by 2 p s_k, s_k the row's sum); at water/air that push let the ambient
+// hydrostatic pressure kick the light gas, and the water above the bubble fell freely (docs/bubble.md). The closure
+// removes it: -D^T 1 = 0 for every fluid particle of the Taylor-Green cell (all interior to the closed box), after the
+// flow has strained the lattice. Measured (2026-12-23, after 0.1 s): largest |D^T 1| relative to the mean |entry| of D
+// 6.5 without the closure, 1.6e-14 with it.
+TEST(ProjectionClosure, ZeroSumRowsLetAUniformPressurePushNothing) {
+  auto push = [](const std::string& closure) {
+    Simulation<2> sim(test::scene_from(taylor_green_json("mps", "position", closure)));
+    auto& p = sim.solver().particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid) {
+        const double x = p.x[i][0], y = p.x[i][1];
+        p.v[i] = Eigen::Vector2d(std::sin(M_PI * x) * std::cos(M_PI * y), -std::cos(M_PI * x) * std::sin(M_PI * y));
+      }
+    sim.advance_to(0.1);
+    const auto& Dm = sim.solver().projection_divergence_matrix();
+    const auto& vi = sim.solver().projection_velocity_index();
+    EXPECT_GT(Dm.rows(), 0);
+    const Eigen::VectorXd col = Dm.transpose() * Eigen::VectorXd::Ones(Dm.rows());
+    double scale = 0.0;  // the mean magnitude of a row's own (diagonal) entries
+    std::size_t count = 0;
+    for (Eigen::Index r = 0; r < Dm.outerSize(); ++r)
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(Dm, r); it; ++it) {
+        scale += std::abs(it.value());
+        ++count;
+      }
+    scale /= double(count);
+    double worst = 0.0;
+    const auto& q = sim.solver().particles();
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (vi[i] >= 0) {
+        const double v = Eigen::Vector2d(col.segment<2>(Eigen::Index(vi[i]) * 2)).norm() / scale;
+        worst = std::max(worst, v);
+      }
+    return worst;
+  };
+  const double none = push("none"), zero_sum = push("zero_sum");
+  std::printf("largest |D^T 1| / mean |D entry| after 0.1 s: none %.3g, zero_sum %.3g\n", none, zero_sum);
+  EXPECT_GT(none, 0.05);  // the lattice has been strained: the MPS rows no longer sum to zero
+  EXPECT_LT(zero_sum, 1e-9);
 }
