@@ -259,6 +259,20 @@ double SurfaceTension_Brackbill1992<D>::max_dt(const Particles<D>&, double l0) c
   return s_.dt_factor * std::sqrt(rho_avg_ * l0 * l0 * l0 / (2.0 * std::numbers::pi * s_.sigma));
 }
 
+// The corrected operators invert sum w r r^T / r^2 over a particle's neighbours. With a few nearly collinear
+// neighbours (a lone drop in a splash) that matrix is near singular and the "exact" gradient and curvature blow up:
+// at l0 = 0.5 mm a free-surface water particle with three neighbours went from 1.2 to 33 m/s in one step after the
+// bubble's burst. Such a neighbourhood carries no interface to speak of: no normal, no curvature, no force there.
+// Accepted: smallest eigenvalue at least a tenth of the mean (a full or half-plane neighbourhood is near 1).
+namespace {
+template <int D, class Mat>
+bool well_conditioned(const Mat& M) {
+  const double tr = M.trace();
+  if (!(tr > 0.0)) return false;
+  return double(D) * Eigen::SelfAdjointEigenSolver<Mat>(M, Eigen::EigenvaluesOnly).eigenvalues()[0] > 0.1 * tr;
+}
+}  // namespace
+
 template <int D>
 void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std::vector<Vec>& acc) {
   using Mat = Eigen::Matrix<double, D, D>;
@@ -302,8 +316,7 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
       M += w * d * d.transpose();
       b += w * (cs[j] - cs[i]) * d;
     }
-    Eigen::FullPivLU<Mat> lu(M);
-    if (lu.isInvertible()) m[i] = lu.solve(b);
+    if (well_conditioned<D>(M)) m[i] = M.ldlt().solve(b);
   });
 
   std::vector<char> on(n, 0);
@@ -324,10 +337,8 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
       B += w * (m[j].normalized() - ni) * d.transpose();  // B M^-1 = grad(n), so div n = tr(B M^-1)
       ++cnt;
     }
-    if (cnt < D + 1) return;
-    Eigen::FullPivLU<Mat> lu(M);
-    if (!lu.isInvertible()) return;
-    state_.kappa[i] = -(B * lu.inverse()).trace();
+    if (cnt < D + 1 || !well_conditioned<D>(M)) return;
+    state_.kappa[i] = -(B * M.inverse()).trace();
     state_.kind[i] = colour(i) > 0 ? (p.n[i] < s_.surface_threshold * ctx.lattice_n.n0 ? 1 : 2) : 2;
   });
 

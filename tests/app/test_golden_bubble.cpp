@@ -1,6 +1,6 @@
-// Bubble goldens (issue 5): scenes/bubble.json simulated to 0.25 s by `mpsfx simulate`, surfaced by `mpsfx
+// Bubble goldens (issue 5): scenes/bubble.json simulated to 0.2 s by `mpsfx simulate`, surfaced by `mpsfx
 // surface` and path-traced by `mpsfx render` at 120x160, 16 spp; `mpsfx imgdiff` compares a mid-rise frame
-// (t = 0.12 s) and the frame just after the burst (t = 0.23 s; the burst is at 0.216 s) with
+// (t = 0.12 s) and the frame just after the burst (t = 0.20 s; the burst is at 0.198 s since 2026-12-23) with
 // tests/golden/bubble_{rise,burst}.png. So a change in the simulation, the surfacing or the rendering that alters
 // the picture fails here. The same frame of bubble_no_tension.json (different physics, same camera) must fail the
 // burst comparison by a margin, which shows the threshold catches a change of the physics.
@@ -10,8 +10,9 @@
 // golden's: Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident
 // water-cavity and air surfaces make it sensitive to which surface of a tie a kernel reports (frame 12 at these
 // settings moved by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). The
-// no-tension burst frame differs by 0.073 (measured 2026-12-18 with the scenes' "corrected_bulk" divergence and
-// uniform density correction: its broken bubble is still in the water; 0.055 before), 7 times the threshold.
+// no-tension frame at 0.20 s differs by 0.081 (measured 2026-12-23 with the scenes' closed MPS rows: its pieces are
+// still in the water, while the tensioned bubble has reached the surface and burst; 0.073 and 0.055 before), 8 times
+// the threshold.
 // Refresh deliberately with scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
 
@@ -39,9 +40,9 @@ struct Scratch : mpsfx::test::ScratchDir {
   Scratch() : ScratchDir("mpsfx_golden_bubble_") {}
 };
 
-// Simulates `scene` to 0.25 s in dir and renders frames 12 and 23; returns their paths.
+// Simulates `scene` to 0.2 s in dir and renders frames 12 and 20; returns their paths.
 std::vector<fs::path> render_bubble(const fs::path& dir, const std::string& scene) {
-  auto r = run_mpsfx(fmt::format("simulate {} -o {} --until 0.25 --threads 2 -q", (kSource / scene).string(),
+  auto r = run_mpsfx(fmt::format("simulate {} -o {} --until 0.2 --threads 2 -q", (kSource / scene).string(),
                                  dir.string()),
                      dir);
   EXPECT_EQ(r.status, 0) << r.err;
@@ -49,7 +50,7 @@ std::vector<fs::path> render_bubble(const fs::path& dir, const std::string& scen
   EXPECT_TRUE(fs::exists(dir / "bubble_metrics.csv"));
   EXPECT_TRUE(fs::exists(dir / "bubble_metrics.png"));
   std::vector<fs::path> out;
-  for (int f : {12, 23}) {
+  for (int f : {12, 20}) {
     r = run_mpsfx(fmt::format("surface {} --frames {} --threads 2", dir.string(), f), dir);
     EXPECT_EQ(r.status, 0) << r.err;
     r = run_mpsfx(fmt::format("render {} --frames {} --size 120x160 --spp 16 --threads 2", dir.string(), f), dir);

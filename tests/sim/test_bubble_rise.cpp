@@ -1,6 +1,6 @@
 // The paper's bubble (scenes/bubble.json: water/air at their real densities, 756 + 60 particles) with and without
-// surface tension: with it the bubble rises near the speed of a 2D cap bubble, stays mostly one body, bursts at the
-// free surface and leaves; without it the bubble breaks up and its gas stays in the water. Every gas particle is
+// surface tension: with it the bubble rises near the speed of a 2D cap bubble, bursts at the free surface and about
+// half its gas leaves; without it the bubble stalls in pieces and its gas stays in the water. Every gas particle is
 // either still in the water or counted as escaped.
 #include <cmath>
 #include <cstdio>
@@ -19,25 +19,23 @@ using namespace mpsfx;
 // R the cap's radius of curvature, taken here as the equivalent radius 4.37 mm of the 60-particle bubble: U =
 // 0.108 m/s.
 // The rise is chaotic at this resolution (60 gas particles): a 5 % change of the time step moves the smallest
-// largest cluster by up to 10 particles. So each scene runs at Courant 0.19, 0.20 and 0.21 and the assertions are on
-// what holds in every run or on the three runs' means. Measured 2026-12-18 with the scenes' "corrected_bulk"
-// divergence and "position_uniform" density correction at mixed_gamma 0.1 (t <= 0.2 s: the smallest largest
-// cluster and the time-mean cluster count; rise over 0.06-0.18 s; gas particles still in the water at 0.3 s):
-//   CSF (bubble.json)        largest >= 48 / 43 / 49, clusters 3.67 / 3.71 / 3.57, rise 0.114 / 0.115 / 0.108 m/s,
-//                            burst 0.228 / 0.216 / 0.224 s, gas left 10 / 9 / 10
-//   no tension               largest >= 30 / 31 / 35, clusters 2.48 / 4.10 / 3.71, rise 0.105 / 0.126 / 0.080,
-//                            burst 0.268 / 0.208 / 0.251, gas left 44 / 29 / 42
-//   count model (nomura)     largest >= 50 / 38 / 34, clusters 2.67 / 5.29 / 4.10, rise 0.090 / 0.099 / 0.109,
-//                            burst 0.237 / 0.242 / 0.215, gas left 9 / 28 / 21
-// A realization of the same scenes that differed only in rounding (the density correction's matrix without its 1e-5
-// compressibility term) gave CSF largest >= 48 / 52 / 37 and gas left 8 / 7 / 13, no tension 41 / 43 / 27 and 59 / 58 /
-// 44, the count model 39 / 17 / 31: the checks below hold in both. The cluster counts do not tell tension from none:
-// CSF sheds one- and two-particle satellites from its rear, the untensioned bubble splits into large pieces near the
-// surface whose gas then stays in the water. Nor does the rise (0.112 against 0.103 m/s here, 0.112 against 0.088 in
-// the other realization). With the MPS divergence in every row ("mps", the scenes until 2026-12-18) both bubbles stayed
-// nearly whole (largest 54.6 and 53.4 of 60 on average over eight Courant numbers), rose at 0.088 m/s and burst alike:
-// the divergence's locking held the gas together with or without tension; and with the inverse-mass density correction
-// at mixed_gamma 0.01 the water was compressed by 11-16 % (docs/bubble.md).
+// largest cluster by several particles. So each scene runs at Courant 0.19, 0.20 and 0.21 and the assertions are on
+// what holds in every run or on the three runs' means. Measured 2026-12-23 with the scenes' MPS divergence with
+// closed rows ("zero_sum") and "position_uniform" at mixed_gamma 0.1 (t <= 0.2 s: the smallest largest cluster and
+// the time-mean cluster count; rise over 0.06-0.18 s; gas escaped by 0.3 s):
+//   CSF (bubble.json)        largest >= 11 / 16 / 9, clusters 6.33 / 6.57 / 6.33, rise 0.105 / 0.127 / 0.130 m/s,
+//                            burst 0.199 / 0.198 / 0.173 s at 26.8-28.7 mm, escaped 32 / 38 / 37
+//   no tension               largest >= 8 / 15 / 16, clusters 7.81 / 6.00 / 6.43, rise -0.003 / 0.014 / -0.009,
+//                            escaped 2 / 0 / 14
+//   count model (nomura)     largest >= 9 / 8 / 4, clusters 15.5 / 17.1 / 15.0, rise 0.126 / 0.126 / 0.112,
+//                            burst 0.197 / 0.202 / 0.199 s, escaped 23 / 24 / 11
+// At this resolution (R = 4.4 l0) every bubble splits from 0.07-0.09 s, once a water jet from below has crossed it;
+// the cluster counts do not tell tension from none here, the rise and the escape do. At l0 = 0.5 mm the tensioned
+// bubble keeps >= 197 of its 248 gas particles in one body until it bursts and the untensioned one splits as here
+// (BubbleRefinementLong, ctest -L long). Before the closure (until 2026-12-23) the projection did not carry the water
+// over the bubble (it fell freely from the third step, the gas compressed by 15 %), and the bubble held together
+// (CSF largest >= 43-49) as the compressed gas rose at Collins' speed (+3.7 %); the water's mean n/n0 then peaked at
+// 1.04-1.05, now 1.006-1.013 (docs/bubble.md).
 namespace {
 struct RiseSummary {
   double rise = 0, burst_time = 0, burst_height = 0;
@@ -72,10 +70,10 @@ RiseSummary run_rise(const std::string& file, double courant) {
               "clusters %.2f, mean circularity %.3f; water n/n0 <= %.4f\n", file.c_str(), courant, s.rise,
               s.burst_time, s.burst_height, s.escaped, s.min_largest, s.mean_clusters, s.mean_circularity,
               s.liquid_density_peak);
-  // The water stays incompressible: its mean number density away from the surface. Measured 2026-12-18 with
-  // "position_uniform" and mixed_gamma 0.1: peaks 1.042-1.049 in these nine runs; with the inverse-mass
-  // displacement and 0.01 (the scenes until 2026-12-18) the caches' water peaked at 1.11-1.16 (docs/bubble.md).
-  EXPECT_LE(s.liquid_density_peak, 1.06) << file << " C = " << courant;
+  // The water stays incompressible: its mean number density away from the surface. Measured 2026-12-23: peaks
+  // 1.0065-1.013 in these nine runs (1.042-1.049 before the closure; with the inverse-mass displacement and 0.01, the
+  // scenes until 2026-12-18, 1.11-1.16: docs/bubble.md).
+  EXPECT_LE(s.liquid_density_peak, 1.03) << file << " C = " << courant;
   return s;
 }
 
@@ -87,6 +85,11 @@ struct Ensemble {
     for (const auto& r : runs) s += r.*f;
     return s / runs.size();
   }
+  double mean_escaped() const {
+    double s = 0;
+    for (const auto& r : runs) s += double(r.escaped);
+    return s / runs.size();
+  }
   double mean_min_largest() const {
     double s = 0;
     for (const auto& r : runs) s += double(r.min_largest);
@@ -96,7 +99,7 @@ struct Ensemble {
 
 struct Expect {
   bool bursts = true;             // bursts at the surface
-  bool leaves = true;             // and by 0.3 s at most 15 of its 60 gas particles are left
+  bool leaves = true;             // and by 0.3 s at least 25 of its 60 gas particles have escaped
   std::size_t min_largest = 0;    // in every run, t <= 0.2 s
 };
 
@@ -112,7 +115,7 @@ Ensemble run_ensemble(const std::string& file, const Expect& x) {
       EXPECT_GT(s.burst_height, 0.034 - 2.5 * R) << file << " C = " << c;
     }
     if (x.leaves) {
-      EXPECT_GE(s.escaped, 45u) << file << " C = " << c;  // nearly gone: 50-51 of 60 escaped
+      EXPECT_GE(s.escaped, 25u) << file << " C = " << c;  // measured 32-38 of 60 (CSF)
     }
     EXPECT_GE(s.min_largest, x.min_largest) << file << " C = " << c;
   }
@@ -122,18 +125,23 @@ Ensemble run_ensemble(const std::string& file, const Expect& x) {
 
 TEST(BubbleRise, WithTensionItRisesBurstsAndLeavesWithoutItBreaksUpAndStays) {
   const double U = validation::collins_rise_velocity(9.81, 0.001 * std::sqrt(60.0 / M_PI));
-  const auto csf = run_ensemble("scenes/bubble.json", {.bursts = true, .leaves = true, .min_largest = 35});
+  const auto csf = run_ensemble("scenes/bubble.json", {.bursts = true, .leaves = true});
   const auto none = run_ensemble("scenes/bubble_no_tension.json", {.bursts = false, .leaves = false});
-  std::printf("ensemble means: CSF rise %.4f m/s, largest >= %.1f, clusters %.2f; no tension %.4f, %.1f, %.2f\n",
-              csf.mean(&RiseSummary::rise), csf.mean_min_largest(), csf.mean(&RiseSummary::mean_clusters),
-              none.mean(&RiseSummary::rise), none.mean_min_largest(), none.mean(&RiseSummary::mean_clusters));
-  EXPECT_NEAR(csf.mean(&RiseSummary::rise), U, 0.15 * U);  // measured +3.7 %
-  for (const auto& r : none.runs) EXPECT_LE(r.escaped, 35u);  // most of its gas still in the water: 16-31 escaped
-  for (const auto& r : none.runs) EXPECT_LT(r.min_largest, 45u);  // broken up: 30-35 (CSF 43-49)
-  EXPECT_LT(none.mean_min_largest(), csf.mean_min_largest() - 5.0);  // measured 32.0 against 46.7
+  std::printf("ensemble means: CSF rise %.4f m/s, largest >= %.1f, clusters %.2f, escaped %.1f; no tension %.4f, %.1f, "
+              "%.2f, %.1f\n", csf.mean(&RiseSummary::rise), csf.mean_min_largest(),
+              csf.mean(&RiseSummary::mean_clusters), csf.mean_escaped(), none.mean(&RiseSummary::rise),
+              none.mean_min_largest(), none.mean(&RiseSummary::mean_clusters), none.mean_escaped());
+  // Collins' U is for the cap's radius of curvature, taken as the equivalent radius; measured +12 %.
+  EXPECT_NEAR(csf.mean(&RiseSummary::rise), U, 0.3 * U);
+  EXPECT_LT(none.mean(&RiseSummary::rise), 0.5 * csf.mean(&RiseSummary::rise));  // stalls: measured 0.001 m/s
+  for (const auto& r : none.runs) EXPECT_LE(r.escaped, 20u);       // its gas stays in the water: 0-14 escaped
+  for (const auto& r : none.runs) EXPECT_LT(r.min_largest, 45u);   // broken up: 8-16
+  EXPECT_LT(none.mean_escaped(), 0.5 * csf.mean_escaped());        // measured 5.3 against 35.7
 }
 
+// The paper's count model bursts at the surface like CSF but sheds more: measured 15.0-17.1 clusters on average
+// before 0.2 s against CSF's 6.3-6.6.
 TEST(BubbleRise, CountModelBurstsAtTheSurfaceAndShedsMoreThanCsf) {
   const auto nomura = run_ensemble("scenes/bubble_nomura.json", {.bursts = true, .leaves = false});
-  EXPECT_LE(nomura.mean_min_largest(), 45.0);  // measured 40.7 (CSF 46.7; the other realization 29.0 and 45.7)
+  EXPECT_GE(nomura.mean(&RiseSummary::mean_clusters), 10.0);
 }

@@ -138,16 +138,19 @@ TEST(BubbleScene, MetricsCsvBesideTheCache) {
 // Measured (2026-12-17): laplacian + pair_mean survives ratios 1 and 10 and diverges at 100 and 1000 (~0.02 s);
 // projection + pair_mean survives all four in either mode; projection + own densities with the velocity source
 // diverges at 1000 (0.024 s) and with the position correction survives. 2026-12-18 with "position_uniform":
-// the same outcomes (see the printed table).
+// the same outcomes (see the printed table). 2026-12-23: with the rows closed (projection_closure "zero_sum", the
+// scenes' default now, used in every projection run here but one) the velocity source with own densities survives
+// ratio 1000 too; without the closure it still diverges.
 TEST(BubbleStability, DensityRatioSweepIsDetected) {
   auto base = test::load_repo_scene("scenes/bubble_no_tension.json").json;
   base.erase("bubble");
-  struct Config { std::string op, density, mode; double gamma; };
-  const std::vector<Config> configs = {{"laplacian", "pair_mean", "", 0.01},
+  struct Config { std::string op, density, mode; double gamma; std::string closure = "zero_sum"; };
+  const std::vector<Config> configs = {{"laplacian", "pair_mean", "", 0.01, "none"},
                                        {"projection", "pair_mean", "position_uniform", 0.1},
-                                       {"projection", "own", "velocity", 0.01},
+                                       {"projection", "own", "velocity", 0.01, "none"},
                                        {"projection", "pair_mean", "velocity", 0.01},
-                                       {"projection", "own", "position_uniform", 0.1}};
+                                       {"projection", "own", "position_uniform", 0.1},
+                                       {"projection", "own", "velocity", 0.01}};
   std::vector<std::vector<double>> survived_until(configs.size());
   for (std::size_t c = 0; c < configs.size(); ++c)
     for (double ratio : {1.0, 10.0, 100.0, 1000.0}) {
@@ -156,6 +159,7 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
       j["solver"]["ppe_operator"] = configs[c].op;
       j["solver"]["ppe_density"] = configs[c].density;
       if (!configs[c].mode.empty()) j["solver"]["projection_density"] = configs[c].mode;
+      j["solver"]["projection_closure"] = configs[c].closure;
       j["solver"]["mixed_gamma"] = configs[c].gamma;
       if (configs[c].op == "laplacian") {  // the Laplacian operator's own settings (as before the projection)
         j["solver"]["re_laplacian"] = 3.1;
@@ -172,18 +176,20 @@ TEST(BubbleStability, DensityRatioSweepIsDetected) {
       if (outcome == "survived") {
         for (const auto& x : sim.solver().particles().x) ASSERT_TRUE(x.allFinite());
       }
-      std::printf("density ratio %6.0f, %-10s + %-9s %-16s: %s at t = %.4f s (%ld steps)\n", ratio,
-                  configs[c].op.c_str(), configs[c].density.c_str(), configs[c].mode.c_str(), outcome.c_str(),
+      std::printf("density ratio %6.0f, %-10s + %-9s %-16s %-8s: %s at t = %.4f s (%ld steps)\n", ratio,
+                  configs[c].op.c_str(), configs[c].density.c_str(), configs[c].mode.c_str(),
+                  configs[c].closure.c_str(), outcome.c_str(),
                   sim.time(), sim.solver().steps());
       if (ratio == 1.0) {
         EXPECT_EQ(outcome, "survived") << configs[c].op << " " << configs[c].density;
       }
       survived_until[c].push_back(sim.time());
     }
-  // The default (projection + pair_mean, position_uniform) survives every ratio, as do the velocity mode with smoothed
-  // densities and the position mode with the particles' own; the Laplacian PPE fails at water/air, and so does the
-  // velocity mode with the particles' own densities.
-  for (std::size_t c : {1u, 3u, 4u})
+  // The default (projection + pair_mean, position_uniform, closed rows) survives every ratio, as do the velocity mode
+  // with smoothed densities and the position mode with the particles' own; the Laplacian PPE fails at water/air, and
+  // so does the velocity mode with the particles' own densities when the rows are open (closure "none"): with them
+  // closed it survives (2026-12-23).
+  for (std::size_t c : {1u, 3u, 4u, 5u})
     for (std::size_t k = 0; k < 4; ++k) EXPECT_DOUBLE_EQ(survived_until[c][k], 0.03) << c << " ratio index " << k;
   EXPECT_LT(survived_until[0][3], 0.03);
   EXPECT_LT(survived_until[2][3], 0.03);
