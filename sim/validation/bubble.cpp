@@ -108,18 +108,20 @@ StaticBubble run_static_bubble(nlohmann::json j, const std::string& label, doubl
         if (p.type[i] == ParticleType::Fluid && gas[p.material[i]]) { c += p.x[i]; ++ng; }
       if (ng == 0) throw DivergenceError("the gas left the static bubble");
       c /= ng;
-      double pg = 0, pw = 0;
+      double pg = 0, pw = 0, r2 = 0;
       int nin = 0, nw = 0;
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (p.type[i] != ParticleType::Fluid) continue;
         const double d = (p.x[i] - c).norm();
         if (gas[p.material[i]]) {
+          r2 += d * d;
           if (opt.deep < 0 || d < R - opt.deep * l0) { pg += p.p[i]; ++nin; }
         } else if (d > R + 2.5 * l0 && d < R + 5.5 * l0) {
           pw += p.p[i];
           ++nw;
         }
       }
+      r.gas_rms_radius = std::sqrt(r2 / ng);
       if (nw == 0 || nin == 0) continue;
       r.dp += pg / nin - pw / nw;
       ++r.samples;

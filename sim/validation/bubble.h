@@ -41,6 +41,9 @@ BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval
 
 struct StaticBubble {
   double dp = 0.0, dp_exact = 0.0;  // mean gas pressure minus the surrounding water's, and sigma / R (2D)
+  // The gas's rms distance from its centroid at the last sample, m: R / sqrt(2) for a compact disc; it grows as gas
+  // particles spread into the water.
+  double gas_rms_radius = 0.0;
   double wall_seconds = 0.0;
   int samples = 0;
   bool diverged = false;

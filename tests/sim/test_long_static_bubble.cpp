@@ -11,10 +11,12 @@
 // tolerance is 35 %, the others' 20 %. About 35 s of stepping per radius.
 // Since 2026-12-23 the scenes close the projection's rows (projection_closure "zero_sum"), and with them the settled
 // jump in this closed tank is far too low: -73.9 / -67.8 / -58.2 % (the same without shifting, -74.8 % at R = 4.4;
-// the velocity source diverges). Not understood yet (docs/bubble.md); the open-tank jump over 0.03-0.1 s with the
-// closure is fine (StaticBubbleLaplaceJump: -0.3 / -23.3 / -18.0 %). So the tolerances below are checked with the
-// rows open, as they were measured (2026-12-23, mps divergence and the CSF guard: -4.9 / -2.4 / -7.3 %), and the
-// closure's defect is asserted at R = 4.4, so that its repair shows here.
+// the velocity source diverges). The gas spreads into the water (rms radius 3.2 -> 5.7 mm by 0.6 s; open rows 3.1 ->
+// 3.7): the open rows' uniform-pressure push had kept the phases apart (docs/bubble.md). The open-tank jump over
+// 0.03-0.1 s with the closure is fine (StaticBubbleLaplaceJump: -0.3 / -23.3 / -18.0 %). So the tolerances below are
+// checked with the rows open, as they were measured (2026-12-23, mps divergence and the CSF guard: -4.9 / -2.4 / -7.3
+// %), and the closure's defect is asserted at R = 4.4, so that its repair shows here.
+#include <cmath>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -38,7 +40,10 @@ TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
     const auto r = validation::run_static_bubble(j, "static bubble", R_l0 * 0.001, {0.012, 0.016}, opt);
     const double err = (r.dp - r.dp_exact) / r.dp_exact;
     std::printf("settled static bubble csf_brackbill1992 r_st = 3.1 l0, R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, "
-                "error %+.1f%% (%d samples, %.1f s)\n", R_l0, r.dp, r.dp_exact, 100 * err, r.samples, r.wall_seconds);
+                "error %+.1f%% (%d samples, %.1f s), gas rms radius %.2f mm (compact %.2f)\n", R_l0, r.dp, r.dp_exact,
+                100 * err, r.samples, r.wall_seconds, 1e3 * r.gas_rms_radius, 1e3 * R_l0 * 0.001 / std::sqrt(2.0));
+    // The gas stays together: at 1.0 s 1.19 / 1.14 / 1.23 R/sqrt(2) (2026-12-23; 2.03 with the closure).
+    EXPECT_LT(r.gas_rms_radius, 1.35 * R_l0 * 0.001 / std::sqrt(2.0)) << "R = " << R_l0;
     ASSERT_FALSE(r.diverged) << "R = " << R_l0 << ": " << r.diagnosis;
     EXPECT_GT(r.samples, 900) << "R = " << R_l0;
     EXPECT_LT(std::abs(err), tolerance) << "R = " << R_l0;
@@ -56,8 +61,9 @@ TEST(StaticBubbleLong, SettledLaplaceJumpWithClosedRowsIsStillWrong) {
   j["surface_tension"]["radius"] = 3.1;
   const auto r = validation::run_static_bubble(j, "static bubble", 4.4 * 0.001, {0.012, 0.016}, opt);
   const double err = (r.dp - r.dp_exact) / r.dp_exact;
-  std::printf("settled static bubble, closed rows, R = 4.4 l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%\n", r.dp,
-              r.dp_exact, 100 * err);
+  std::printf("settled static bubble, closed rows, R = 4.4 l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%, gas rms "
+              "radius %.2f mm (compact 3.11)\n", r.dp, r.dp_exact, 100 * err, 1e3 * r.gas_rms_radius);
   ASSERT_FALSE(r.diverged) << r.diagnosis;
   EXPECT_LT(err, -0.4) << "the closed rows' settled Laplace jump is now right: update this test and docs/bubble.md";
+  EXPECT_GT(r.gas_rms_radius, 1.6 * 0.0044 / std::sqrt(2.0)) << "the gas no longer spreads: update this test";
 }
