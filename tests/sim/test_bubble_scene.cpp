@@ -243,9 +243,10 @@ TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
 // at water/air: once the gas left the lattice (from step 3) a uniform pressure pushed every particle whose row no
 // longer summed to zero, the gas 833x lighter than water was kicked by the hydrostatic pressure it sits in, and the
 // projection stopped carrying the column. Measured (2026-12-23, bubble.json; none / zero_sum): at 2 ms the pressure
-// 14 mm under the surface 18 / 138 Pa (rho g (H - y) = 137 Pa); at 20 ms the mean vertical velocity of all the fluid
-// (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor) -0.072 / +0.002 m/s
-// against free fall's -g t = -0.196, and the gas compressed to n/n0 1.15 / 1.05.
+// 14 mm under the surface 26 / 138 Pa (rho g (H - y) = 137 Pa); at 20 ms the mean vertical velocity of all the fluid
+// (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor) -0.071 / -0.000 m/s
+// against free fall's -g t = -0.196, and the gas compressed to n/n0 1.16 / 1.02 (with CSF's conditioning guard;
+// before it 18 / 138 Pa, -0.072 / +0.002 m/s, 1.15 / 1.05).
 // Later the zero-sum pressure's level drifts (14 mm deep: 27 Pa at 20 ms) while the column still stands: with rows
 // and columns summing to zero round the bubble, a uniform offset there moves nothing, so the per-particle pressure
 // level is not a measure of the support (docs/bubble.md).

@@ -26,12 +26,20 @@
 
 using namespace mpsfx;
 
-TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
+namespace {
+// Settled: averaged over 0.5-1.0 s in the closed tank, the gas deeper than 2 l0.
+validation::StaticBubbleOptions settled() {
   validation::StaticBubbleOptions opt;
   opt.from = 0.5;
   opt.until = 1.0;
   opt.deep = 2.0;
   opt.closed = true;
+  return opt;
+}
+}  // namespace
+
+TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
+  const auto opt = settled();
   for (const auto& [R_l0, tolerance] : {std::pair{3.5, 0.35}, std::pair{4.4, 0.2}, std::pair{6.0, 0.2}}) {
     auto j = test::load_repo_scene("scenes/bubble.json").json;
     ASSERT_EQ(j["surface_tension"]["model"], "csf_brackbill1992");
@@ -51,11 +59,7 @@ TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
 }
 
 TEST(StaticBubbleLong, SettledLaplaceJumpWithClosedRowsIsStillWrong) {
-  validation::StaticBubbleOptions opt;
-  opt.from = 0.5;
-  opt.until = 1.0;
-  opt.deep = 2.0;
-  opt.closed = true;
+  const auto opt = settled();
   auto j = test::load_repo_scene("scenes/bubble.json").json;
   ASSERT_EQ(j["solver"]["projection_closure"], "zero_sum");
   j["surface_tension"]["radius"] = 3.1;
