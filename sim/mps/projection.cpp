@@ -170,9 +170,9 @@ void MpsSolver<D>::assemble_projection(double dt) {
     const bool shaped = shaped_row[r];
     Vec sum = Vec::Zero();
     for_pairs(k, [&](auto j, const Vec& d, double r2) {
-      Vec e = shaped ? Vec((weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * (C * d))
-                     : Vec((c * weight(std::sqrt(r2), cg_.re) / r2) * d);
-      if (!shaped && !closure.empty()) e -= (c * weight(std::sqrt(r2), cg_.re) / std::sqrt(r2)) * (closure[k] - closure[j]);
+      const double w = weight(std::sqrt(r2), cg_.re);
+      Vec e = shaped ? Vec((w / (r2 * cg_.n0)) * (C * d)) : Vec((c * w / r2) * d);
+      if (!shaped && !closure.empty()) e -= (c * w / std::sqrt(r2)) * (closure[k] - closure[j]);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);
