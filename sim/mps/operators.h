@@ -5,6 +5,8 @@
 // Laplacians reproduce a quadratic field, away from boundaries.
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "sim/mps/kernel.h"
 #include "sim/mps/neighbor_grid.h"
 
@@ -12,6 +14,17 @@ namespace mpsfx::mps {
 
 template <int D>
 using VecD = Eigen::Matrix<double, D, 1>;
+
+// Whether the moment matrix M = sum w r r^T / r^2 of a neighbourhood is safe to invert for a corrected operator:
+// its smallest eigenvalue at least `fraction` of the mean one (a full or half-plane neighbourhood is near 1; a few
+// nearly collinear neighbours are near 0).
+template <int D>
+bool moment_well_conditioned(const Eigen::Matrix<double, D, D>& M, double fraction) {
+  const double tr = M.trace();
+  if (!(tr > 0.0)) return false;
+  using Mat = Eigen::Matrix<double, D, D>;
+  return double(D) * Eigen::SelfAdjointEigenSolver<Mat>(M, Eigen::EigenvaluesOnly).eigenvalues()[0] > fraction * tr;
+}
 
 // Pairwise coefficient of the PPE / viscosity Laplacian: lap(phi)_i = sum_j coeff(r_ij) (phi_j - phi_i).
 struct LaplacianCoeff {

@@ -38,7 +38,6 @@
 // dummy walls take no part in either operator, as in the MPS gradient.
 #include <algorithm>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 #include <fmt/format.h>
 
@@ -104,8 +103,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
       for_pairs(k, [&](auto, const Vec& d, double r2) {
         B += (weight(std::sqrt(r2), cg_.re) / (r2 * cg_.n0)) * d * d.transpose();
       });
-      const double smallest = Eigen::SelfAdjointEigenSolver<Mat>(B, Eigen::EigenvaluesOnly).eigenvalues()[0];
-      if (double(D) * smallest > 0.25 * B.trace()) {
+      if (moment_well_conditioned<D>(B, 0.25)) {
         C = B.trace() * B.inverse();
         shaped = true;
       }
@@ -125,12 +123,12 @@ void MpsSolver<D>::assemble_projection(double dt) {
   // particle are closed (test ProjectionClosure.*), and the sum of D over a closed region telescopes to its boundary
   // pairs (a discrete divergence theorem). D u of a uniform u stays 0 (D acts on differences). One sparse LDLT
   // factorisation a step (the graph Laplacian is symmetric positive definite where a closed row touches c = 0).
+  auto mps_pair = [c](double w, double r2, const Vec& d) { return Vec((c * w / r2) * d); };  // e_kj of an MPS row
+  auto omega = [c](double w, double r2) { return c * w / std::sqrt(r2); };                   // the closure's weight
   std::vector<Vec> closure;
   if (s_.projection_closure == SolverSettings::ProjectionClosure::ZeroSum) {
     std::vector<int> in(m, -1);
     std::vector<std::uint32_t> members;
-    std::vector<int> row_of(n, -1);
-    for (std::size_t r = 0; r < m; ++r) row_of[row_particle_[r]] = int(r);
     for (std::size_t r = 0; r < m; ++r)
       if (!shaped_row[r] && closable_row[r]) { in[r] = int(members.size()); members.push_back(std::uint32_t(r)); }
     if (!members.empty()) {
@@ -141,11 +139,11 @@ void MpsSolver<D>::assemble_projection(double dt) {
         double diag = 0.0;
         for_pairs(k, [&](auto j, const Vec& d, double r2) {
           const double w = weight(std::sqrt(r2), cg_.re);
-          const Vec e = (c * w / r2) * d;
+          const Vec e = mps_pair(w, r2, d);
           for (int a = 0; a < D; ++a) rhs(Eigen::Index(q), a) += e[a];
-          const double om = c * w / std::sqrt(r2);
+          const double om = omega(w, r2);
           diag += om;
-          const int rj = row_of[j];
+          const int rj = unknown_[j];
           if (rj >= 0 && in[rj] >= 0) lt.emplace_back(int(q), in[rj], -om);
         });
         // A component of closed rows touching no c = 0 row (none seen in practice) would leave L singular with a
@@ -171,8 +169,8 @@ void MpsSolver<D>::assemble_projection(double dt) {
     Vec sum = Vec::Zero();
     for_pairs(k, [&](auto j, const Vec& d, double r2) {
       const double w = weight(std::sqrt(r2), cg_.re);
-      Vec e = shaped ? Vec((w / (r2 * cg_.n0)) * (C * d)) : Vec((c * w / r2) * d);
-      if (!shaped && !closure.empty()) e -= (c * w / std::sqrt(r2)) * (closure[k] - closure[j]);
+      Vec e = shaped ? Vec((w / (r2 * cg_.n0)) * (C * d)) : mps_pair(w, r2, d);
+      if (!shaped && !closure.empty()) e -= omega(w, r2) * (closure[k] - closure[j]);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);

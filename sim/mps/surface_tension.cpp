@@ -263,15 +263,8 @@ double SurfaceTension_Brackbill1992<D>::max_dt(const Particles<D>&, double l0) c
 // neighbours (a lone drop in a splash) that matrix is near singular and the "exact" gradient and curvature blow up:
 // at l0 = 0.5 mm a free-surface water particle with three neighbours went from 1.2 to 33 m/s in one step after the
 // bubble's burst. Such a neighbourhood carries no interface to speak of: no normal, no curvature, no force there.
-// Accepted: smallest eigenvalue at least a tenth of the mean (a full or half-plane neighbourhood is near 1).
-namespace {
-template <int D, class Mat>
-bool well_conditioned(const Mat& M) {
-  const double tr = M.trace();
-  if (!(tr > 0.0)) return false;
-  return double(D) * Eigen::SelfAdjointEigenSolver<Mat>(M, Eigen::EigenvaluesOnly).eigenvalues()[0] > 0.1 * tr;
-}
-}  // namespace
+// Accepted: smallest eigenvalue at least a tenth of the mean (moment_well_conditioned, sim/mps/operators.h).
+constexpr double kMomentFraction = 0.1;
 
 template <int D>
 void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std::vector<Vec>& acc) {
@@ -316,7 +309,7 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
       M += w * d * d.transpose();
       b += w * (cs[j] - cs[i]) * d;
     }
-    if (well_conditioned<D>(M)) m[i] = M.ldlt().solve(b);
+    if (moment_well_conditioned<D>(M, kMomentFraction)) m[i] = M.ldlt().solve(b);
   });
 
   std::vector<char> on(n, 0);
@@ -337,7 +330,7 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
       B += w * (m[j].normalized() - ni) * d.transpose();  // B M^-1 = grad(n), so div n = tr(B M^-1)
       ++cnt;
     }
-    if (cnt < D + 1 || !well_conditioned<D>(M)) return;
+    if (cnt < D + 1 || !moment_well_conditioned<D>(M, kMomentFraction)) return;
     state_.kappa[i] = -(B * M.inverse()).trace();
     state_.kind[i] = colour(i) > 0 ? (p.n[i] < s_.surface_threshold * ctx.lattice_n.n0 ? 1 : 2) : 2;
   });

@@ -46,8 +46,8 @@ TEST(HysingRisingBubble, ApproachesTheBenchmarkUnderRefinement) {
 // (+3.1 %), 1.0812 (-0.0 %), hence tolerances of 10 % and 8 %. At l0 = 0.0354 (not run here, 77 s; that other
 // rounding): 0.2239 (-7.4 %), 1.0206 (-5.6 %).
 // Most of the MPS divergence's lag is its open rows, not the strain locking: with projection_closure "zero_sum" (rows
-// summing to zero, so a uniform pressure pushes nothing) the MPS divergence gives 0.2651 (+9.7 %), 1.1596 (+7.2 %)
-// (2026-12-23).
+// summing to zero, so a uniform pressure pushes nothing) the MPS divergence gives 0.2656 (+9.9 %), 1.1514 (+6.5 %)
+// (2026-12-23, with CSF's conditioning guard; 0.2651 / 1.1596 before it).
 TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   const double v_ref = 0.2417, y_ref = 1.0813;
   auto j = test::load_repo_scene("scenes/rising_bubble_hysing.json").json;
@@ -73,7 +73,7 @@ TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   EXPECT_LT(v[0], 0.5 * v_ref);                      // the locking
   EXPECT_LT(std::abs(v[1] - v_ref) / v_ref, 0.10);
   EXPECT_LT(std::abs(y[1] - y_ref) / y_ref, 0.08);
-  // The MPS divergence with closed rows: not locked (measured +9.7 %, +7.2 %; the Laplacian PPE +17.7 %, +9.9 % at
+  // The MPS divergence with closed rows: not locked (measured +9.9 %, +6.5 %; the Laplacian PPE +17.7 %, +9.9 % at
   // this resolution).
   EXPECT_LT(std::abs(v[2] - v_ref) / v_ref, 0.15);
   EXPECT_LT(std::abs(y[2] - y_ref) / y_ref, 0.11);

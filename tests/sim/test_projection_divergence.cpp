@@ -101,7 +101,7 @@ TEST(ProjectionDensity, PositionUniformIsPositionForOneDensity) {
 // hydrostatic pressure kick the light gas, and the water above the bubble fell freely (docs/bubble.md). The closure
 // removes it: -D^T 1 = 0 for every fluid particle of the Taylor-Green cell (all interior to the closed box), after the
 // flow has strained the lattice. Measured (2026-12-23, after 0.1 s): largest |D^T 1| relative to the mean |entry| of D
-// 6.5 without the closure, 1.6e-14 with it.
+// 6.5 without the closure, 1.5e-11 with it (the closure's relative 1e-12 on L's diagonal).
 TEST(ProjectionClosure, ZeroSumRowsLetAUniformPressurePushNothing) {
   auto push = [](const std::string& closure) {
     Simulation<2> sim(test::scene_from(taylor_green_json("mps", "position", closure)));
