@@ -109,7 +109,11 @@ void MpsSolver<D>::assemble_projection(double dt) {
       }
     }
     shaped_row[r] = shaped;
-    closable_row[r] = !open && is_fluid(k);
+    // A row with no pair (a lone gas particle in a splash: gas is never Dirichlet) sums to zero already and would
+    // be a zero pivot of the closure's system (at l0 = 0.5 mm after the burst, t = 0.211 s).
+    bool paired = false;
+    for_pairs(k, [&](auto, const Vec&, double) { paired = true; });
+    closable_row[r] = !open && is_fluid(k) && paired;
   }
   // Closed control volumes (projection_closure "zero_sum"). MPS pair vectors e_kj are antisymmetric, but their sum
   // s_k over a row vanishes only on a symmetric neighbourhood, so -D^T (the momentum-conserving gradient) pushes a
@@ -123,6 +127,10 @@ void MpsSolver<D>::assemble_projection(double dt) {
   // particle are closed (test ProjectionClosure.*), and the sum of D over a closed region telescopes to its boundary
   // pairs (a discrete divergence theorem). D u of a uniform u stays 0 (D acts on differences). One sparse LDLT
   // factorisation a step (the graph Laplacian is symmetric positive definite where a closed row touches c = 0).
+  // projection_closure_fraction f < 1 applies f times the correction: a row then keeps (1 - f) s_k, and a uniform
+  // pressure (1 - f) of the push. That remainder is a repulsion between particles wherever p > 0 (a background
+  // pressure, in SPH terms); fully closed, nothing else keeps two phases from interpenetrating: a static water/air
+  // bubble's gas spread into the water and the rising one split. The bubble scenes keep a tenth (docs/bubble.md).
   auto mps_pair = [c](double w, double r2, const Vec& d) { return Vec((c * w / r2) * d); };  // e_kj of an MPS row
   auto omega = [c](double w, double r2) { return c * w / std::sqrt(r2); };                   // the closure's weight
   std::vector<Vec> closure;
@@ -170,7 +178,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
     for_pairs(k, [&](auto j, const Vec& d, double r2) {
       const double w = weight(std::sqrt(r2), cg_.re);
       Vec e = shaped ? Vec((w / (r2 * cg_.n0)) * (C * d)) : mps_pair(w, r2, d);
-      if (!shaped && !closure.empty()) e -= omega(w, r2) * (closure[k] - closure[j]);
+      if (!shaped && !closure.empty()) e -= s_.projection_closure_fraction * omega(w, r2) * (closure[k] - closure[j]);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);

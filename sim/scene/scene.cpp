@@ -68,6 +68,7 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
     const auto pc = p.choice("projection_closure", "none", {"none", "zero_sum"});
     s.projection_closure = pc == "zero_sum" ? S::ProjectionClosure::ZeroSum : S::ProjectionClosure::None;
   }
+  s.projection_closure_fraction = p.number("projection_closure_fraction", 1.0, Range::closed(0, 1));
   s.density_regularisation = p.number("density_regularisation", 0.1, Range::closed(0, 100));
   s.shifting = p.number("shifting", 0.0, Range::closed(0, 1));
   s.density_smoothing_self = p.number("density_smoothing_self", 1.0, Range{0.0, 1e6, false, true});

@@ -102,9 +102,14 @@ TEST(ProjectionDensity, PositionUniformIsPositionForOneDensity) {
 // removes it: -D^T 1 = 0 for every fluid particle of the Taylor-Green cell (all interior to the closed box), after the
 // flow has strained the lattice. Measured (2026-12-23, after 0.1 s): largest |D^T 1| relative to the mean |entry| of D
 // 6.5 without the closure, 1.5e-11 with it (the closure's relative 1e-12 on L's diagonal).
+// projection_closure_fraction f scales the correction, so a fraction (1 - f) of the MPS rows' push is left (the bubble
+// scenes keep a tenth: docs/bubble.md); measured after 0.1 s: 0.42 with f = 0.9 and 1.07 with 0.8, against the open
+// rows' 6.5 (the runs' arrangements differ: the push is taken on each run's own state).
 TEST(ProjectionClosure, ZeroSumRowsLetAUniformPressurePushNothing) {
-  auto push = [](const std::string& closure) {
-    Simulation<2> sim(test::scene_from(taylor_green_json("mps", "position", closure)));
+  auto push = [](const std::string& closure, double fraction = 1.0) {
+    auto j = taylor_green_json("mps", "position", closure);
+    j["solver"]["projection_closure_fraction"] = fraction;
+    Simulation<2> sim(test::scene_from(j));
     auto& p = sim.solver().particles();
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.type[i] == ParticleType::Fluid) {
@@ -133,8 +138,14 @@ TEST(ProjectionClosure, ZeroSumRowsLetAUniformPressurePushNothing) {
       }
     return worst;
   };
-  const double none = push("none"), zero_sum = push("zero_sum");
-  std::printf("largest |D^T 1| / mean |D entry| after 0.1 s: none %.3g, zero_sum %.3g\n", none, zero_sum);
+  const double none = push("none"), zero_sum = push("zero_sum"), partial = push("zero_sum", 0.9),
+               partial2 = push("zero_sum", 0.8);
+  std::printf("largest |D^T 1| / mean |D entry| after 0.1 s: none %.3g, zero_sum %.3g, zero_sum at fraction 0.9 %.3g, "
+              "0.8 %.3g\n", none, zero_sum, partial, partial2);
   EXPECT_GT(none, 0.05);  // the lattice has been strained: the MPS rows no longer sum to zero
   EXPECT_LT(zero_sum, 1e-9);
+  // A fraction of the open rows' push of the order of 1 - f (each run strains the cell a little differently).
+  EXPECT_GT(partial, 0.03 * none);
+  EXPECT_LT(partial, 0.15 * none);
+  EXPECT_GT(partial2, partial);
 }
