@@ -140,7 +140,8 @@ TEST(BubbleScene, MetricsCsvBesideTheCache) {
 // diverges at 1000 (0.024 s) and with the position correction survives. 2026-12-18 with "position_uniform":
 // the same outcomes (see the printed table). 2026-12-23: with the rows closed (projection_closure "zero_sum", the
 // scenes' default now, used in every projection run here but one) the velocity source with own densities survives
-// ratio 1000 too; without the closure it still diverges.
+// ratio 1000 too; without the closure it still diverges. (Session 15: the same outcomes with the scenes' rows 90 %
+// closed, projection_closure_fraction 0.9, which these runs inherit.)
 TEST(BubbleStability, DensityRatioSweepIsDetected) {
   auto base = test::load_repo_scene("scenes/bubble_no_tension.json").json;
   base.erase("bubble");
@@ -242,57 +243,67 @@ TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
 // The water over an air bubble must stand under gravity. With the MPS rows (projection_closure "none") it did not
 // at water/air: once the gas left the lattice (from step 3) a uniform pressure pushed every particle whose row no
 // longer summed to zero, the gas 833x lighter than water was kicked by the hydrostatic pressure it sits in, and the
-// projection stopped carrying the column. Measured (2026-12-23, bubble.json; none / zero_sum): at 2 ms the pressure
-// 14 mm under the surface 26 / 138 Pa (rho g (H - y) = 137 Pa); at 20 ms the mean vertical velocity of all the fluid
-// (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor) -0.071 / -0.000 m/s
-// against free fall's -g t = -0.196, and the gas compressed to n/n0 1.16 / 1.02 (with CSF's conditioning guard;
-// before it 18 / 138 Pa, -0.072 / +0.002 m/s, 1.15 / 1.05).
-// Later the zero-sum pressure's level drifts (14 mm deep: 27 Pa at 20 ms) while the column still stands: with rows
-// and columns summing to zero round the bubble, a uniform offset there moves nothing, so the per-particle pressure
-// level is not a measure of the support (docs/bubble.md).
+// projection stopped carrying the column. The scenes close 90 % of each row's sum (projection_closure_fraction 0.9:
+// the rest keeps the phases apart, StaticBubbleLong and BubbleRise); the column then sags for a few milliseconds and
+// is caught. Measured (2026-12-23, session 15, bubble.json; none / the scene's 0.9 / full closure 1.0), the water in
+// a band across the tank 14 mm under the surface, sampled every 1 ms: pressure at 2 ms -2 / 67 / 138 Pa and averaged
+// over 10-40 ms 220 / 142 / 143 Pa against rho g (H - y) = 137 Pa; the largest mean vertical velocity of all the
+// fluid over 0-40 ms (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor)
+// 0.080 / 0.0105 / 0.0015 m/s, against free fall's g t = 0.196 at 20 ms; the gas's n/n0 at 20 ms 1.16 / 1.02 / 1.02.
+// (Sampled at 2 and 20 ms only, the steps differ and the 2 ms pressures read 26 / 26 / 138 Pa.)
+// The per-particle pressure level is a soft mode (with rows closed round the bubble a uniform offset there moves
+// little), so the check is on the late average and on the velocity, not on one early sample.
 TEST(BubbleStability, WaterOverAnAirBubbleStaysHydrostatic) {
-  struct Column { double p_mid_2ms, vy_20ms, gas_n_20ms; };
-  auto column = [](const std::string& closure) {
+  struct Column { double p_mid_2ms = 0, p_mid_late = 0, vy_max = 0, gas_n_20ms = 0; };
+  auto column = [](const std::string& closure, double fraction) {
     auto j = test::load_repo_scene("scenes/bubble.json").json;
     j["solver"]["projection_closure"] = closure;
+    if (fraction > 0) j["solver"]["projection_closure_fraction"] = fraction;
     Simulation<2> sim(test::scene_from(j));
     const auto& p = sim.solver().particles();
     const auto& mats = sim.solver().materials();
     Column c{};
-    sim.advance_to(0.002);
-    double pm = 0.0;
-    std::size_t nm = 0;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.type[i] == ParticleType::Fluid && !mats[p.material[i]].gas && std::abs(p.x[i][1] - 0.020) < 0.0025) {
-        pm += p.p[i];  // a band across the tank over the bubble
-        ++nm;
+    int late = 0;
+    for (int ms = 1; ms <= 40; ++ms) {
+      sim.advance_to(0.001 * ms);
+      double pm = 0.0, vy = 0.0, gn = 0.0;
+      std::size_t nm = 0, nf = 0, ng = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.type[i] != ParticleType::Fluid) continue;
+        vy += p.v[i][1];
+        ++nf;
+        if (mats[p.material[i]].gas) {
+          gn += p.n[i];
+          ++ng;
+        } else if (std::abs(p.x[i][1] - 0.020) < 0.0025) {
+          pm += p.p[i];  // a band across the tank over the bubble
+          ++nm;
+        }
       }
-    c.p_mid_2ms = pm / double(nm);
-    sim.advance_to(0.02);
-    double vy = 0.0, gn = 0.0;
-    std::size_t nf = 0, ng = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.type[i] != ParticleType::Fluid) continue;
-      vy += p.v[i][1];
-      ++nf;
-      if (mats[p.material[i]].gas) {
-        gn += p.n[i];
-        ++ng;
-      }
+      pm /= double(nm);
+      c.vy_max = std::max(c.vy_max, std::abs(vy / double(nf)));
+      if (ms == 2) c.p_mid_2ms = pm;
+      if (ms >= 10) { c.p_mid_late += pm; ++late; }
+      if (ms == 20) c.gas_n_20ms = gn / double(ng) / sim.solver().lattice_n().n0;
     }
-    c.vy_20ms = vy / double(nf);
-    c.gas_n_20ms = gn / double(ng) / sim.solver().lattice_n().n0;
+    c.p_mid_late /= late;
     return c;
   };
-  const double hydro = 1000.0 * 9.81 * (0.034 - 0.020);
-  const Column none = column("none"), closed = column("zero_sum");
-  std::printf("none / zero_sum: pressure at y = 20 mm, 2 ms %.1f / %.1f Pa (hydrostatic %.1f); mean fluid vy at 20 ms "
-              "%.4f / %.4f m/s (free fall -0.196); gas n/n0 %.3f / %.3f\n", none.p_mid_2ms, closed.p_mid_2ms, hydro,
-              none.vy_20ms, closed.vy_20ms, none.gas_n_20ms, closed.gas_n_20ms);
-  EXPECT_NEAR(closed.p_mid_2ms, hydro, 0.05 * hydro);
-  EXPECT_NEAR(closed.vy_20ms, 0.0, 0.1 * 9.81 * 0.02);
-  EXPECT_LT(closed.gas_n_20ms, 1.08);
+  const double hydro = 1000.0 * 9.81 * (0.034 - 0.020), fall = 9.81 * 0.02;
+  const Column none = column("none", 0), scene = column("zero_sum", 0), full = column("zero_sum", 1.0);
+  std::printf("none / scene (closure fraction 0.9) / full closure: pressure at y = 20 mm, 2 ms %.1f / %.1f / %.1f Pa, "
+              "10-40 ms %.1f / %.1f / %.1f Pa (hydrostatic %.1f); largest mean fluid |vy| over 0-40 ms %.4f / %.4f / "
+              "%.4f m/s (free fall at 20 ms %.3f); gas n/n0 at 20 ms %.3f / %.3f / %.3f\n", none.p_mid_2ms,
+              scene.p_mid_2ms, full.p_mid_2ms, none.p_mid_late, scene.p_mid_late, full.p_mid_late, hydro,
+              none.vy_max, scene.vy_max, full.vy_max, fall, none.gas_n_20ms, scene.gas_n_20ms, full.gas_n_20ms);
+  for (const Column* c : {&scene, &full}) {
+    EXPECT_NEAR(c->p_mid_late, hydro, 0.15 * hydro);
+    EXPECT_LT(c->vy_max, 0.1 * fall);
+    EXPECT_LT(c->gas_n_20ms, 1.08);
+  }
+  EXPECT_NEAR(full.p_mid_2ms, hydro, 0.05 * hydro);  // full closure: hydrostatic from the start
+  EXPECT_LT(full.vy_max, 0.02 * fall);
   // The defect the closure removes: the column falls.
   EXPECT_LT(none.p_mid_2ms, 0.5 * hydro);
-  EXPECT_LT(none.vy_20ms, -0.25 * 9.81 * 0.02);
+  EXPECT_GT(none.vy_max, 0.25 * fall);
 }

@@ -322,9 +322,10 @@ TEST(SurfaceTension, RadiusBeyondTheSolversWidensTheNeighbourLists) {
 // Young-Laplace for a static air bubble in water (the bubble scene's two-phase solver: exact projection, real
 // densities, zero gravity): the gas pressure exceeds the surrounding water's by sigma/R (2D), for three radii and
 // both models (validation::run_static_bubble: averaged over samples every 0.5 ms in [0.03, 0.1] s).
-// Measured 2026-12-23 with the scenes' closed MPS rows (projection_closure "zero_sum") and the CSF conditioning
-// guard: nomura2001 -3.0 / +15.3 / +69.6 % for R = 3.5, 4.4, 6 l0 (19-21 Pa whatever R: not a Laplace jump);
-// csf_brackbill1992 -0.3 / -23.3 / -18.0 %. 2026-12-18 (corrected_bulk, open rows): nomura2001 -88.7 / -23.2 /
+// Measured 2026-12-23 (session 15) with the scenes' rows 90 % closed (projection_closure "zero_sum",
+// projection_closure_fraction 0.9): nomura2001 -27.7 / -24.4 / -11.5 % for R = 3.5, 4.4, 6 l0; csf_brackbill1992
+// -1.2 / -23.6 / -15.5 %. Fully closed (session 14, with the CSF conditioning guard): nomura2001 -3.0 / +15.3 / +69.6 %
+// (19-21 Pa whatever R: not a Laplace jump); CSF -0.3 / -23.3 / -18.0 %. 2026-12-18 (corrected_bulk, open rows): nomura2001 -88.7 / -23.2 /
 // +50.1 %; CSF -2.1 / -17.3 / -32.7 %. Before (inverse-mass correction,
 // mixed_gamma 0.01, the water compressed by ~10 %): nomura2001 -61.3 / -22.8 / +20.8 %, CSF -9.4 / -46.0 / -54.3 %.
 // The window (0.03-0.1 s) is 0.5-2 capillary times and the jump at ratio 1000 takes ~10 to settle, and the count

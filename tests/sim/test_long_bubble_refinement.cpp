@@ -49,13 +49,15 @@ TEST(BubbleRefinementLong, DensityByPositionKeepsHalfSpacingStable) {
   EXPECT_GT(last.centroid[1], p.frames.front().centroid[1]);  // rising
 }
 
-// With tension the bubble holds together at half spacing, without it it splits as at the paper's spacing: the
-// issue's "one cluster until the burst" is a matter of resolution (R = 8.8 l0 here, 4.4 in bubble.json, where both
-// split from 0.07-0.09 s). Measured (2026-12-23, the scenes' settings at Courant 0.2, 1 thread ~140 s each): CSF
-// largest >= 197 of 248 until 0.2 s, a cap with two trailing vortex blobs, burst 0.206 s at the surface, 187 of its gas
-// particles escaped by 0.25 s; no tension split at 0.09 s (101 of 248) and down to 49 by 0.19 s, its gas staying in the
-// water. (Before the CSF's conditioning guard, sim/mps/surface_tension.cpp, the tensioned run diverged at 0.220 s in
-// the splash after the burst: a free-surface water particle with three neighbours at 33 m/s.)
+// With tension the bubble holds together at half spacing, without it it splits as at the paper's spacing (R = 8.8 l0
+// here, 4.4 in bubble.json, where the tensioned bubble keeps 40-43 of 60 through its rise: BubbleRise). Measured
+// (2026-12-23, session 15, the scenes' settings with rows 90 % closed, Courant 0.2, 1 thread, 363 s for the test): CSF
+// largest >= 197 of 248 until its burst at 0.189 s at the surface, 189 of its gas particles escaped by 0.25 s; no
+// tension down to 53 by 0.19 s, its gas staying in the water. (Fully closed rows: 197, burst 0.206 s, 187 escaped; no
+// tension 49. Before the CSF's conditioning guard, sim/mps/surface_tension.cpp, the tensioned run diverged at 0.220 s
+// in the splash after the burst: a free-surface water particle with three neighbours at 33 m/s; with the rows 90 %
+// closed it first failed at 0.211 s on a closure row without pairs, a lone gas particle, now left out of the
+// closure: sim/mps/projection.cpp.)
 TEST(BubbleRefinementLong, WithTensionTheHalfSpacingBubbleStaysOneBody) {
   const auto csf = validation::run_bubble_rise(refined("", 0, 0.2), 0.25);
   ASSERT_FALSE(csf.diverged) << csf.diagnosis;
@@ -69,7 +71,7 @@ TEST(BubbleRefinementLong, WithTensionTheHalfSpacingBubbleStaysOneBody) {
   std::printf("l0 = 0.5 mm: largest cluster >= %zu of 248 until the CSF bubble's burst at %.3f s (%zu escaped by "
               "0.25 s); no tension >= %zu until 0.19 s\n", csf_min, csf.burst_time, escaped, none_min);
   EXPECT_GE(csf_min, 170u);   // measured 197
-  EXPECT_LT(none_min, 124u);  // measured 49
+  EXPECT_LT(none_min, 124u);  // measured 53
   EXPECT_GT(csf.burst_time, 0.15);
-  EXPECT_GE(escaped, 124u);   // measured 187
+  EXPECT_GE(escaped, 124u);   // measured 189
 }

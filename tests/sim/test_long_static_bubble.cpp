@@ -7,15 +7,16 @@
 // from the solver's 2.1 l0 to it). Measured (2026-12-18, session 12, with the scenes' uniform density correction
 // at mixed_gamma 0.1): -31.7 / -2.2 / -9.2 % for R = 3.5 / 4.4 / 6 l0. With the inverse-mass correction at 0.01
 // (the scenes until then): -12.5 / -2.1 / +0.5 %, and -5.3 / -33.2 / -64.1 % with the scene's own r_st = 2.1 l0
-// (docs/bubble.md). The smallest bubble (38 gas particles) lost most to the stronger density restoration: its
-// tolerance is 35 %, the others' 20 %. About 35 s of stepping per radius.
-// Since 2026-12-23 the scenes close the projection's rows (projection_closure "zero_sum"), and with them the settled
-// jump in this closed tank is far too low: -73.9 / -67.8 / -58.2 % (the same without shifting, -74.8 % at R = 4.4;
-// the velocity source diverges). The gas spreads into the water (rms radius 3.2 -> 5.7 mm by 0.6 s; open rows 3.1 ->
-// 3.7): the open rows' uniform-pressure push had kept the phases apart (docs/bubble.md). The open-tank jump over
-// 0.03-0.1 s with the closure is fine (StaticBubbleLaplaceJump: -0.3 / -23.3 / -18.0 %). So the tolerances below are
-// checked with the rows open, as they were measured (2026-12-23, mps divergence and the CSF guard: -4.9 / -2.4 / -7.3
-// %), and the closure's defect is asserted at R = 4.4, so that its repair shows here.
+// (docs/bubble.md). Tolerance 20 % for each radius (35 % for the smallest until session 15).
+// Since 2026-12-23 the scenes close the projection's rows (projection_closure "zero_sum"). Fully closed
+// (projection_closure_fraction 1) the settled jump in this closed tank was far too low: -73.9 / -67.8 / -58.2 % (the
+// same without shifting, -74.8 % at R = 4.4; the velocity source diverges), because the gas spreads into the water
+// (rms radius 3.2 -> 6.3 mm by 1 s; open rows 3.1 -> 3.5): the open rows' uniform-pressure push had kept the phases
+// apart (docs/bubble.md). Since session 15 the scenes close 90 % of each row's sum (fraction 0.9), and the rest of
+// the push keeps the gas together: measured (2026-12-23, session 15) +8.1 / -3.4 / -7.3 % with the gas at 1.15 /
+// 1.08 / 1.18 R/sqrt(2) at 1 s (fully closed 2.03 at R = 4.4; 27-30 s of stepping per radius); with the rows open
+// -4.9 / -2.4 / -7.3 % (gas at 1.19 / 1.14 / 1.23 R/sqrt(2)). The full closure's defect is asserted at R = 4.4, so
+// that a change that repairs it (or breaks the fraction's repair) shows here.
 #include <cmath>
 #include <cstdio>
 
@@ -40,34 +41,34 @@ validation::StaticBubbleOptions settled() {
 
 TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
   const auto opt = settled();
-  for (const auto& [R_l0, tolerance] : {std::pair{3.5, 0.35}, std::pair{4.4, 0.2}, std::pair{6.0, 0.2}}) {
+  for (const auto& [R_l0, tolerance] : {std::pair{3.5, 0.2}, std::pair{4.4, 0.2}, std::pair{6.0, 0.2}}) {
     auto j = test::load_repo_scene("scenes/bubble.json").json;
     ASSERT_EQ(j["surface_tension"]["model"], "csf_brackbill1992");
+    ASSERT_EQ(j["solver"]["projection_closure"], "zero_sum");
     j["surface_tension"]["radius"] = 3.1;
-    j["solver"]["projection_closure"] = "none";
     const auto r = validation::run_static_bubble(j, "static bubble", R_l0 * 0.001, {0.012, 0.016}, opt);
     const double err = (r.dp - r.dp_exact) / r.dp_exact;
-    std::printf("settled static bubble csf_brackbill1992 r_st = 3.1 l0, R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, "
-                "error %+.1f%% (%d samples, %.1f s), gas rms radius %.2f mm (compact %.2f)\n", R_l0, r.dp, r.dp_exact,
-                100 * err, r.samples, r.wall_seconds, 1e3 * r.gas_rms_radius, 1e3 * R_l0 * 0.001 / std::sqrt(2.0));
-    // The gas stays together: at 1.0 s 1.19 / 1.14 / 1.23 R/sqrt(2) (2026-12-23; 2.03 with the closure).
-    EXPECT_LT(r.gas_rms_radius, 1.35 * R_l0 * 0.001 / std::sqrt(2.0)) << "R = " << R_l0;
+    std::printf("settled static bubble csf_brackbill1992 r_st = 3.1 l0, closure fraction %.2f, R = %.1f l0: dp = %.2f "
+                "Pa, sigma/R = %.2f Pa, error %+.1f%% (%d samples, %.1f s), gas rms radius %.2f mm (compact %.2f)\n",
+                j["solver"]["projection_closure_fraction"].get<double>(), R_l0, r.dp, r.dp_exact, 100 * err,
+                r.samples, r.wall_seconds, 1e3 * r.gas_rms_radius, 1e3 * R_l0 * 0.001 / std::sqrt(2.0));
+    EXPECT_LT(r.gas_rms_radius, 1.35 * R_l0 * 0.001 / std::sqrt(2.0)) << "R = " << R_l0;  // the gas stays together
     ASSERT_FALSE(r.diverged) << "R = " << R_l0 << ": " << r.diagnosis;
     EXPECT_GT(r.samples, 900) << "R = " << R_l0;
     EXPECT_LT(std::abs(err), tolerance) << "R = " << R_l0;
   }
 }
 
-TEST(StaticBubbleLong, SettledLaplaceJumpWithClosedRowsIsStillWrong) {
+TEST(StaticBubbleLong, FullyClosedRowsLetTheGasSpread) {
   const auto opt = settled();
   auto j = test::load_repo_scene("scenes/bubble.json").json;
-  ASSERT_EQ(j["solver"]["projection_closure"], "zero_sum");
+  j["solver"]["projection_closure_fraction"] = 1.0;
   j["surface_tension"]["radius"] = 3.1;
   const auto r = validation::run_static_bubble(j, "static bubble", 4.4 * 0.001, {0.012, 0.016}, opt);
   const double err = (r.dp - r.dp_exact) / r.dp_exact;
-  std::printf("settled static bubble, closed rows, R = 4.4 l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%, gas rms "
-              "radius %.2f mm (compact 3.11)\n", r.dp, r.dp_exact, 100 * err, 1e3 * r.gas_rms_radius);
+  std::printf("settled static bubble, rows fully closed, R = 4.4 l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%, "
+              "gas rms radius %.2f mm (compact 3.11)\n", r.dp, r.dp_exact, 100 * err, 1e3 * r.gas_rms_radius);
   ASSERT_FALSE(r.diverged) << r.diagnosis;
-  EXPECT_LT(err, -0.4) << "the closed rows' settled Laplace jump is now right: update this test and docs/bubble.md";
+  EXPECT_LT(err, -0.4) << "the fully closed rows' settled Laplace jump is now right: update this test and docs/bubble.md";
   EXPECT_GT(r.gas_rms_radius, 1.6 * 0.0044 / std::sqrt(2.0)) << "the gas no longer spreads: update this test";
 }
