@@ -118,7 +118,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1400,1400 font ',10' noenhanced\n"
       "set output 'bubble_study.png'\n"
-      "set multiplot layout 2,1 title \"2D bubble (water/air): error vs stepping time ({}){}\"\n"
+      "set multiplot layout 2,1 title \"2D bubble (water/air): error vs stepping time{}{}\"\n"
       "set logscale x\nset grid\nset key top right\n"
       "set xlabel 'stepping wall time of the rise to 0.2 s [s] (log)'\n"
       "set ylabel 'rise velocity error vs Collins 0.52 sqrt(gR)'\n"
@@ -131,7 +131,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
       "     '' using 1:2:3 with labels font ',7' offset 0,0.7 notitle, \\\n"
       "     'bubble_study_laplace_pareto.dat' using 1:2 with linespoints lw 2 pt 6 ps 2 title 'Pareto front'\n"
       "unset multiplot\n",
-      machine, failed);
+      machine_suffix(machine), failed);
   draw_chart(out, "bubble_study.gp", gp);
 }
 
@@ -328,7 +328,7 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1400,650 font ',10' noenhanced\n"
       "set output '{}.png'\n"
-      "set multiplot layout 1,2 title \"rise vs particle spacing ({})\\n{}\"\n"
+      "set multiplot layout 1,2 title \"rise vs particle spacing{}\\n{}\"\n"
       "set logscale x\nset grid\nset key bottom left\nset xrange [*:*] reverse\nset xlabel 'l0 [m] (log)'\n"
       "set ylabel 'rise velocity [m/s]'\n"
       "plot '{}.dat' using 1:2 with linespoints lw 2 pt 7 title 'mean over {:g}-{:g} s', \\\n"
@@ -337,7 +337,7 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
       "set ylabel 'centroid height at {:g} s [m]'\n"
       "plot '{}.dat' using 1:4 with linespoints lw 2 pt 7 title 'MPS'{}\n"
       "unset multiplot\n",
-      name, machine, title, name, c.t0, c.t1, ref_line(collins, "Collins 0.52 sqrt(gR)"),
+      name, machine_suffix(machine), title, name, c.t0, c.t1, ref_line(collins, "Collins 0.52 sqrt(gR)"),
       ref_line(c.ref_vmax, "reference largest"), c.until, name, ref_line(c.ref_final, "reference"));
   draw_chart(out, name + ".gp", gp);
   std::printf("%s\n", summary.c_str());

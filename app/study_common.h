@@ -24,6 +24,11 @@ struct StudyOptions {
   int threads = 0;
 };
 
+// " (machine)" for a chart title, or nothing when no --machine was given.
+inline std::string machine_suffix(const std::string& machine) {
+  return machine.empty() ? std::string() : " (" + machine + ")";
+}
+
 inline void add_study_options(CLI::App& cmd, StudyOptions& o, const std::string& scene_help,
                               const std::string& quick_help) {
   cmd.add_option("--scene", o.scene, scene_help);

@@ -105,7 +105,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1400,1300 font ',10' noenhanced\n"
       "set output 'dambreak_study.png'\n"
-      "set multiplot layout 2,1 title \"2D dam break, Martin & Moyce n^2 = 2: error vs stepping time ({})\"\n"
+      "set multiplot layout 2,1 title \"2D dam break, Martin & Moyce n^2 = 2: error vs stepping time{}\"\n"
       "set logscale x\nset grid\nset key top right\nset xlabel 'stepping wall time to T = 3.3 [s] (log)'\n"
       "set ylabel 'front RMS error |dZ| vs experiment'\n"
       "plot 'dambreak_study_points.dat' using 1:2 with points pt 7 ps 1.2 title 'configurations', \\\n"
@@ -116,7 +116,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
       "     '' using 1:3:4 with labels font ',7' offset 0,0.7 notitle, \\\n"
       "     'dambreak_study_pareto_shifted.dat' using 1:2 with linespoints lw 2 pt 6 ps 2 title 'Pareto front'\n"
       "unset multiplot\n",
-      machine);
+      machine_suffix(machine));
   draw_chart(out, "dambreak_study.gp", gp);
 }
 

@@ -182,7 +182,7 @@ void plot(const std::vector<Row>& rows, const fs::path& out, const std::string& 
       "     'surface_study_mc.dat' using 1:($6>0?$6:1/0) with points pt 5 ps 1.3 lc rgb '#d62728' title 'mc', \\\n"
       "     '' using 1:($6>0?$6:1/0):9 with labels font ',7' offset 0,-0.8 tc rgb '#d62728' notitle\n"
       "unset multiplot\n",
-      machine.empty() ? std::string() : " (" + machine + ")");
+      machine_suffix(machine));
   draw_chart(out, "surface_study.gp", gp);
 }
 

@@ -1,0 +1,15 @@
+set terminal pngcairo size 1400,650 font ',10' noenhanced
+set output 'bubble_convergence.png'
+set multiplot layout 1,2 title "rise vs particle spacing, bubble.json (2-core Debian 12 VM, 1 thread, 2026-12-23)\nmean rise 0.06-0.18 s: observed order 0.86, Richardson limit 0.1536 (+42.1% of the reference 0.108)\nlargest rise velocity: no observed order (differences -0.001655, -0.005146 not monotone and shrinking)\nheight at 0.2 s: no observed order (differences +0.000656, +0.002693 not monotone and shrinking)"
+set logscale x
+set grid
+set key bottom left
+set xrange [*:*] reverse
+set xlabel 'l0 [m] (log)'
+set ylabel 'rise velocity [m/s]'
+plot 'bubble_convergence.dat' using 1:2 with linespoints lw 2 pt 7 title 'mean over 0.06-0.18 s', \
+     '' using 1:3 with linespoints lw 2 pt 5 title 'largest', \
+     '' using 1:2:(sprintf('%.0f s', $5)) with labels font ',8' offset 0,1 notitle, 0.10803 with lines dt 2 lw 2 title 'Collins 0.52 sqrt(gR)'
+set ylabel 'centroid height at 0.2 s [m]'
+plot 'bubble_convergence.dat' using 1:4 with linespoints lw 2 pt 7 title 'MPS'
+unset multiplot
