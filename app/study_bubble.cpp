@@ -265,6 +265,11 @@ Order observed_order(const std::vector<Level>& lv, double Level::*q) {
 
 std::string describe(const std::string& name, const Order& o, double ref) {
   if (!o.valid) return name + ": no observed order (" + o.why + ")";
+  // Below 1/2 the differences hardly shrink (by less than 2^(1/4) a level): no asymptote is in sight, and the
+  // Richardson "limit" of such a fit lies far outside the data (0.03 m/s from rises of 0.135-0.146 m/s, measured).
+  if (o.p < 0.5)
+    return fmt::format("{}: no asymptotic order (the differences shrink by {:.2f} a level, fitted order {:.2f})", name,
+                       std::pow(std::sqrt(2.0), o.p), o.p);
   // An "order" above 4 from three levels means the last difference all but vanished: a plateau, not an asymptote.
   std::string s = o.p > 4 ? fmt::format("{}: plateau (fitted order {:.1f} is not an asymptotic order), limit {:.4g}",
                                         name, o.p, o.extrapolated)

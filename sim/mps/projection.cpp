@@ -43,6 +43,7 @@
 
 #include "sim/mps/solver.h"
 #include "sim/util/error.h"
+#include "sim/util/parallel.h"
 
 namespace mpsfx::mps {
 
@@ -127,13 +128,34 @@ void MpsSolver<D>::assemble_projection(double dt) {
   // particle are closed (test ProjectionClosure.*), and the sum of D over a closed region telescopes to its boundary
   // pairs (a discrete divergence theorem). D u of a uniform u stays 0 (D acts on differences). One sparse LDLT
   // factorisation a step (the graph Laplacian is symmetric positive definite where a closed row touches c = 0).
-  // projection_closure_fraction f < 1 applies f times the correction: a row then keeps (1 - f) s_k, and a uniform
-  // pressure (1 - f) of the push. That remainder is a repulsion between particles wherever p > 0 (a background
-  // pressure, in SPH terms); fully closed, nothing else keeps two phases from interpenetrating: a static water/air
-  // bubble's gas spread into the water and the rising one split. The bubble scenes keep a tenth (docs/bubble.md).
+  // projection_closure_fraction f < 1 applies f times the correction on the pairs that touch an interface particle
+  // (a fluid particle with a fluid particle of another material within re_gradient); the others are closed fully.
+  // A uniform pressure then keeps up to (1 - f) of the MPS push 2 p s_k at the interface, a repulsion between
+  // particles where p > 0 (a background pressure, in SPH terms) that holds the two phases apart: fully closed,
+  // nothing did, a static water/air bubble's gas spread into the water and the rising one split. Applied
+  // everywhere, the same remainder also kicked the bulk gas and let the water over it sag 4x as much. The bubble
+  // scenes use 0.9 (docs/bubble.md).
   auto mps_pair = [c](double w, double r2, const Vec& d) { return Vec((c * w / r2) * d); };  // e_kj of an MPS row
   auto omega = [c](double w, double r2) { return c * w / std::sqrt(r2); };                   // the closure's weight
   std::vector<Vec> closure;
+  std::vector<char> interface_particle;  // only where the fraction applies
+  if (s_.projection_closure == SolverSettings::ProjectionClosure::ZeroSum && s_.projection_closure_fraction < 1.0) {
+    interface_particle.assign(n, 0);
+    parallel_over(n, [&](std::size_t k) {
+      if (!is_fluid(k)) return;
+      for (auto q = nl_.begin(k); q < nl_.end(k); ++q) {
+        const auto j = nl_.index[q];
+        if (is_fluid(j) && p_.material[j] != p_.material[k] && (p_.x[j] - p_.x[k]).squaredNorm() < re2) {
+          interface_particle[k] = 1;
+          return;
+        }
+      }
+    });
+  }
+  auto closure_fraction = [&](std::size_t k, std::size_t j) {
+    return interface_particle.empty() || !(interface_particle[k] || interface_particle[j])
+               ? 1.0 : s_.projection_closure_fraction;
+  };
   if (s_.projection_closure == SolverSettings::ProjectionClosure::ZeroSum) {
     std::vector<int> in(m, -1);
     std::vector<std::uint32_t> members;
@@ -178,7 +200,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
     for_pairs(k, [&](auto j, const Vec& d, double r2) {
       const double w = weight(std::sqrt(r2), cg_.re);
       Vec e = shaped ? Vec((w / (r2 * cg_.n0)) * (C * d)) : mps_pair(w, r2, d);
-      if (!shaped && !closure.empty()) e -= s_.projection_closure_fraction * omega(w, r2) * (closure[k] - closure[j]);
+      if (!shaped && !closure.empty()) e -= closure_fraction(k, j) * omega(w, r2) * (closure[k] - closure[j]);
       sum += e;
       if (vel_index_[j] >= 0)
         for (int a = 0; a < D; ++a) t.emplace_back(int(r), vel_index_[j] * D + a, e[a]);

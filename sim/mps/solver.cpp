@@ -12,18 +12,12 @@
 
 #include "sim/mps/two_phase.h"
 #include "sim/util/error.h"
+#include "sim/util/parallel.h"
 
 namespace mpsfx::mps {
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-template <class F>
-void parallel_over(std::size_t n, F&& f, std::size_t grain = 1024) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
-  });
-}
 
 // join(acc, f(i)) over i < n, in fixed blocks joined in a fixed tree: the same result for any thread count (also
 // for sums of doubles). For the per-step scans over every particle, which a big tank's walls make long.

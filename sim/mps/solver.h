@@ -83,8 +83,9 @@ struct SolverSettings {
   // then pushes no particle and the divergence obeys a discrete divergence theorem. "none": the MPS pair vectors.
   enum class ProjectionClosure { None, ZeroSum };
   ProjectionClosure projection_closure = ProjectionClosure::None;
-  // The fraction of each closed row's sum the closure removes (1: all; sim/mps/projection.cpp). Below 1 a uniform
-  // pressure keeps (1 - fraction) of the MPS rows' push, a repulsion that keeps two phases from interpenetrating.
+  // The fraction of the closure's correction on the pairs that touch a particle at an interface between two fluids
+  // (1: all; other pairs are always closed fully; sim/mps/projection.cpp). Below 1 a uniform pressure keeps part of
+  // the MPS rows' push there, a repulsion that keeps the two fluids from interpenetrating.
   double projection_closure_fraction = 1.0;
   double density_regularisation = 0.1;
   double shifting = 0.0;  // C of the Fickian particle shift (solver.cpp shift_particles); 0 = off  // eps: projection matrix + eps x the Laplacian PPE matrix

@@ -2,20 +2,20 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include <Eigen/Dense>
-#include <tbb/parallel_for.h>
 
 #include "sim/mps/two_phase.h"
+#include "sim/util/parallel.h"
 
 namespace mpsfx::mps {
 namespace {
 
+// The per-particle passes below, in blocks of 512.
 template <class F>
 void parallel_over(std::size_t n, F&& f) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
-  });
+  mpsfx::parallel_over(n, std::forward<F>(f), 512);
 }
 
 // Lattice sums for a particle at the origin of the cell-centred lattice (unit spacing), self excluded.

@@ -1,6 +1,6 @@
 // Bubble goldens (issue 5): scenes/bubble.json simulated to 0.2 s by `mpsfx simulate`, surfaced by `mpsfx
 // surface` and path-traced by `mpsfx render` at 120x160, 16 spp; `mpsfx imgdiff` compares a mid-rise frame
-// (t = 0.12 s) and the frame just after the burst (t = 0.20 s; the burst is at 0.184 s since session 15) with
+// (t = 0.12 s) and the frame just after the burst (t = 0.20 s; the burst is at 0.197 s since session 15) with
 // tests/golden/bubble_{rise,burst}.png. So a change in the simulation, the surfacing or the rendering that alters
 // the picture fails here. The same frame of bubble_no_tension.json (different physics, same camera) must fail the
 // burst comparison by a margin, which shows the threshold catches a change of the physics.
@@ -10,9 +10,9 @@
 // golden's: Embree's kernels on other CPUs move the analytic goldens by ~2e-4, but this scene's coincident
 // water-cavity and air surfaces make it sensitive to which surface of a tie a kernel reports (frame 12 at these
 // settings moved by 0.005 between Embree's SSE4.2 and AVX2 kernels, measured 2026-12-17; docs/render.md). The
-// no-tension frame at 0.20 s differs by 0.082 (measured 2026-12-23, session 15, with the scenes' rows 90 % closed:
-// its pieces are still in the water, while the tensioned bubble has reached the surface as one cap and burst; 0.081
-// with the rows fully closed, 0.073 and 0.055 before), 8 times the threshold.
+// no-tension frame at 0.20 s differs by 0.083 (measured 2026-12-23, session 15, with the scenes' rows closed but
+// for 10 % at the water/air interface: its pieces are still in the water, while the tensioned bubble has reached the
+// surface as one cap and burst; 0.081 with the rows fully closed, 0.073 and 0.055 before), 8 times the threshold.
 // Refresh deliberately with scripts/update_goldens.sh (MPSFX_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
 

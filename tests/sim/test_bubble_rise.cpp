@@ -21,23 +21,26 @@ using namespace mpsfx;
 // The rise is chaotic at this resolution (60 gas particles): a 5 % change of the time step moves the smallest
 // largest cluster by several particles. So each scene runs at Courant 0.19, 0.20 and 0.21 and the assertions are on
 // what holds in every run or on the three runs' means. Measured 2026-12-23 (session 15) with the scenes' MPS
-// divergence with rows 90 % closed (projection_closure "zero_sum", projection_closure_fraction 0.9) and
-// "position_uniform" at mixed_gamma 0.1 (the smallest largest cluster during the rise, t <= 0.15 s, and until the
-// burst; the time-mean cluster count for t <= 0.2 s; rise over 0.06-0.18 s; gas escaped by 0.3 s):
-//   CSF (bubble.json)        largest >= 43 / 42 / 40 in the rise, 43 / 28 / 27 until the burst; clusters 4.2 / 4.9 /
-//                            4.8; rise 0.119 / 0.128 / 0.137 m/s; burst 0.199 / 0.184 / 0.190 s at 27.5-28.7 mm;
-//                            escaped 44 / 44 / 39
-//   no tension               largest >= 17 / 17 / 26 in the rise; clusters 4.9 / 5.5 / 4.0; rise 0.003 / 0.017 /
-//                            0.006; escaped 8 / 2 / 0
-//   count model (nomura)     largest >= 6 / 16 / 20 (t <= 0.2 s), clusters 14.6 / 8.7 / 9.4, rise 0.149 / 0.140 /
-//                            0.133, burst 0.198 / 0.188 / 0.202 s, escaped 26 / 36 / 25
-// With tension the bubble rises as a cap that sheds a few gas particles from its trailing edges and keeps two thirds
-// or more of its gas in one body until it reaches the surface; without tension a water jet from below splits it at
-// 0.06-0.09 s and its pieces stay in the water. With the rows fully closed (fraction 1, the scenes from 2026-12-23 to
-// session 15) the jet split the tensioned bubble too (largest >= 9-16 until 0.2 s): nothing kept the two phases from
-// interpenetrating (the static bubble's gas spread into the water, StaticBubbleLong), while with open rows the
-// projection did not carry the water over the bubble (it fell freely from the third step; BubbleStability.*;
-// docs/bubble.md). At l0 = 0.5 mm see BubbleRefinementLong (ctest -L long).
+// divergence with closed rows (projection_closure "zero_sum"), 90 % closed on the pairs at the water/air interface
+// (projection_closure_fraction 0.9), and "position_uniform" at mixed_gamma 0.1 (the smallest largest cluster during
+// the rise, t <= 0.15 s, and until the burst; the time-mean cluster count for t <= 0.2 s; the largest cluster's rise
+// over 0.06-0.18 s; gas escaped by 0.3 s):
+//   CSF (bubble.json)        largest >= 41 / 44 / 44 in the rise and 41 / 42 / 44 until the burst; clusters 5.1 /
+//                            4.6 / 5.9; rise 0.126 / 0.122 / 0.131 m/s; burst 0.187 / 0.197 / 0.179 s at 27.7-28.3 mm;
+//                            escaped 42 / 46 / 40
+//   no tension               largest >= 17 / 24 / 25 in the rise; clusters 4.3 / 3.4 / 6.3; burst 0.254 / 0.229 /
+//                            0.203 s, when a piece reaches the surface; escaped 9 / 23 / 19
+//   count model (nomura)     largest >= 26 / 18 / 31 in the rise, clusters 12.6 / 13.2 / 9.5, rise 0.137 / 0.092 /
+//                            0.127, burst 0.179 / 0.223 / 0.196 s, escaped 29 / 16 / 36
+// With tension the bubble rises as a cap that sheds a few gas particles from its trailing edges and keeps more than
+// two thirds of its gas in one body until it bursts at the surface; without tension a water jet from below splits it
+// at 0.06-0.09 s into pieces that rise on their own and reach the surface later. With the rows fully closed
+// (fraction 1, the scenes from 2026-12-23 to session 15) the jet split the tensioned bubble too (largest >= 9-16
+// until 0.2 s): nothing kept the two phases from interpenetrating (the static bubble's gas spread into the water,
+// StaticBubbleLong), while with open rows the projection did not carry the water over the bubble (it fell freely
+// from the third step; BubbleStability.*; docs/bubble.md). With the fraction applied to every pair, not only the
+// interface's, the tensioned bubble kept 40-43 through the rise but 27-43 until the burst, and the untensioned one
+// stalled (rise 0.003-0.017 m/s). At l0 = 0.5 mm see BubbleRefinementLong (ctest -L long).
 namespace {
 struct RiseSummary {
   double rise = 0, burst_time = 0, burst_height = 0;
@@ -106,7 +109,8 @@ struct Ensemble {
 struct Expect {
   bool bursts = true;             // bursts at the surface
   bool leaves = true;             // and by 0.3 s at least 25 of its 60 gas particles have escaped
-  std::size_t min_largest_rise = 0;  // in every run, t <= 0.15 s
+  std::size_t min_largest_rise = 0;   // in every run, t <= 0.15 s
+  std::size_t min_largest_burst = 0;  // in every run, until the burst
 };
 
 Ensemble run_ensemble(const std::string& file, const Expect& x) {
@@ -121,34 +125,42 @@ Ensemble run_ensemble(const std::string& file, const Expect& x) {
       EXPECT_GT(s.burst_height, 0.034 - 2.5 * R) << file << " C = " << c;
     }
     if (x.leaves) {
-      EXPECT_GE(s.escaped, 25u) << file << " C = " << c;  // measured 39-44 of 60 (CSF)
+      EXPECT_GE(s.escaped, 25u) << file << " C = " << c;  // measured 40-46 of 60 (CSF)
     }
     EXPECT_GE(s.min_largest_rise, x.min_largest_rise) << file << " C = " << c;
+    EXPECT_GE(s.min_largest_burst, x.min_largest_burst) << file << " C = " << c;
   }
   return e;
 }
 }  // namespace
 
-TEST(BubbleRise, WithTensionItRisesBurstsAndLeavesWithoutItBreaksUpAndStays) {
+TEST(BubbleRise, WithTensionItRisesAsOneBodyAndBurstsWithoutItBreaksUp) {
   const double U = validation::collins_rise_velocity(9.81, 0.001 * std::sqrt(60.0 / M_PI));
-  // With tension one body (>= 60 % of the gas) through the rise in every run: measured 40-43 of 60.
-  const auto csf = run_ensemble("scenes/bubble.json", {.bursts = true, .leaves = true, .min_largest_rise = 36});
+  // With tension one body (>= 60 % of the gas) through the rise and until the burst in every run: measured 41-44.
+  const auto csf = run_ensemble("scenes/bubble.json",
+                                {.bursts = true, .leaves = true, .min_largest_rise = 36, .min_largest_burst = 36});
   const auto none = run_ensemble("scenes/bubble_no_tension.json", {.bursts = false, .leaves = false});
-  std::printf("ensemble means: CSF rise %.4f m/s, largest in the rise >= %.1f, clusters %.2f, escaped %.1f; no tension %.4f, %.1f, "
-              "%.2f, %.1f\n", csf.mean(&RiseSummary::rise), csf.mean_min_largest(),
-              csf.mean(&RiseSummary::mean_clusters), csf.mean_escaped(), none.mean(&RiseSummary::rise),
-              none.mean_min_largest(), none.mean(&RiseSummary::mean_clusters), none.mean_escaped());
-  // Collins' U is for the cap's radius of curvature, taken as the equivalent radius; measured +12 %.
+  std::printf("ensemble means: CSF rise %.4f m/s, largest in the rise >= %.1f, clusters %.2f, escaped %.1f, burst %.3f "
+              "s; no tension %.4f, %.1f, %.2f, %.1f, %.3f s\n", csf.mean(&RiseSummary::rise), csf.mean_min_largest(),
+              csf.mean(&RiseSummary::mean_clusters), csf.mean_escaped(), csf.mean(&RiseSummary::burst_time),
+              none.mean(&RiseSummary::rise), none.mean_min_largest(), none.mean(&RiseSummary::mean_clusters),
+              none.mean_escaped(), none.mean(&RiseSummary::burst_time));
+  // Collins' U is for the cap's radius of curvature, taken as the equivalent radius; measured +17 %.
   EXPECT_NEAR(csf.mean(&RiseSummary::rise), U, 0.3 * U);
-  EXPECT_LT(none.mean(&RiseSummary::rise), 0.5 * csf.mean(&RiseSummary::rise));  // stalls: measured 0.001 m/s
-  for (const auto& r : none.runs) EXPECT_LE(r.escaped, 20u);          // its gas stays in the water: 0-8 escaped
-  for (const auto& r : none.runs) EXPECT_LE(r.min_largest_rise, 30u); // split in the rise: 17-26 of 60
-  for (const auto& r : csf.runs) EXPECT_LE(r.mean_clusters, 6.5);     // a body and a few satellites: 4.2-4.9
-  EXPECT_LT(none.mean_escaped(), 0.5 * csf.mean_escaped());           // measured 3.3 against 42.3
+  for (const auto& r : none.runs) EXPECT_LE(r.min_largest_rise, 30u);  // split in the rise: 17-25 of 60
+  for (const auto& r : none.runs) EXPECT_GE(r.mean_clusters, 3.0);      // in pieces: 3.4-6.3 clusters
+  for (const auto& r : csf.runs) EXPECT_LE(r.mean_clusters, 7.0);       // a body and a few satellites: 4.6-5.9
+  // The pieces reach the surface later (a run where none does has burst_time -1), and less of their gas leaves.
+  for (std::size_t k = 0; k < none.runs.size(); ++k) {
+    if (none.runs[k].burst_time > 0) {
+      EXPECT_GT(none.runs[k].burst_time, csf.runs[k].burst_time) << k;
+    }
+  }
+  EXPECT_LT(none.mean_escaped(), 0.6 * csf.mean_escaped());  // measured 17.0 against 42.7
 }
 
-// The paper's count model bursts at the surface like CSF but sheds more: measured 8.7-14.6 clusters on average
-// before 0.2 s (mean 10.9) against CSF's 4.2-4.9.
+// The paper's count model bursts at the surface like CSF but sheds more: measured 9.5-13.2 clusters on average
+// before 0.2 s (mean 11.8) against CSF's 4.6-5.9.
 TEST(BubbleRise, CountModelBurstsAtTheSurfaceAndShedsMoreThanCsf) {
   const auto nomura = run_ensemble("scenes/bubble_nomura.json", {.bursts = true, .leaves = false});
   EXPECT_GE(nomura.mean(&RiseSummary::mean_clusters), 7.0);

@@ -243,14 +243,14 @@ TEST(BubbleStability, GasIsNeverDirichletAndHoldsHydrostaticPressure) {
 // The water over an air bubble must stand under gravity. With the MPS rows (projection_closure "none") it did not
 // at water/air: once the gas left the lattice (from step 3) a uniform pressure pushed every particle whose row no
 // longer summed to zero, the gas 833x lighter than water was kicked by the hydrostatic pressure it sits in, and the
-// projection stopped carrying the column. The scenes close 90 % of each row's sum (projection_closure_fraction 0.9:
-// the rest keeps the phases apart, StaticBubbleLong and BubbleRise); the column then sags for a few milliseconds and
-// is caught. Measured (2026-12-23, session 15, bubble.json; none / the scene's 0.9 / full closure 1.0), the water in
-// a band across the tank 14 mm under the surface, sampled every 1 ms: pressure at 2 ms -2 / 67 / 138 Pa and averaged
-// over 10-40 ms 220 / 142 / 143 Pa against rho g (H - y) = 137 Pa; the largest mean vertical velocity of all the
-// fluid over 0-40 ms (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor)
-// 0.080 / 0.0105 / 0.0015 m/s, against free fall's g t = 0.196 at 20 ms; the gas's n/n0 at 20 ms 1.16 / 1.02 / 1.02.
-// (Sampled at 2 and 20 ms only, the steps differ and the 2 ms pressures read 26 / 26 / 138 Pa.)
+// projection stopped carrying the column. The scenes close their rows fully except at the water/air interface, where
+// 90 % is closed (projection_closure_fraction 0.9: the rest keeps the phases apart, StaticBubbleLong and BubbleRise).
+// Measured (2026-12-23, session 15, bubble.json; none / the scene / full closure), the water in a band across the
+// tank 14 mm under the surface, sampled every 1 ms: pressure at 2 ms -2 / 138 / 138 Pa and averaged over 10-40 ms
+// 220 / 132 / 143 Pa against rho g (H - y) = 137 Pa; the largest mean vertical velocity of all the fluid over 0-40 ms
+// (water and gas, equal particle volumes: 0 for an incompressible column on a closed floor) 0.080 / 0.0026 / 0.0015
+// m/s, against free fall's g t = 0.196 at 20 ms; the gas's n/n0 at 20 ms 1.16 / 1.01 / 1.02. (With the fraction
+// applied to every pair the column sagged for a few ms: 0.0105 m/s, 67 Pa at 2 ms.)
 // The per-particle pressure level is a soft mode (with rows closed round the bubble a uniform offset there moves
 // little), so the check is on the late average and on the velocity, not on one early sample.
 TEST(BubbleStability, WaterOverAnAirBubbleStaysHydrostatic) {
@@ -291,18 +291,17 @@ TEST(BubbleStability, WaterOverAnAirBubbleStaysHydrostatic) {
   };
   const double hydro = 1000.0 * 9.81 * (0.034 - 0.020), fall = 9.81 * 0.02;
   const Column none = column("none", 0), scene = column("zero_sum", 0), full = column("zero_sum", 1.0);
-  std::printf("none / scene (closure fraction 0.9) / full closure: pressure at y = 20 mm, 2 ms %.1f / %.1f / %.1f Pa, "
-              "10-40 ms %.1f / %.1f / %.1f Pa (hydrostatic %.1f); largest mean fluid |vy| over 0-40 ms %.4f / %.4f / "
+  std::printf("none / scene (closure fraction 0.9 at the interface) / full closure: pressure at y = 20 mm, 2 ms %.1f "
+              "/ %.1f / %.1f Pa, 10-40 ms %.1f / %.1f / %.1f Pa (hydrostatic %.1f); largest mean fluid |vy| over 0-40 ms %.4f / %.4f / "
               "%.4f m/s (free fall at 20 ms %.3f); gas n/n0 at 20 ms %.3f / %.3f / %.3f\n", none.p_mid_2ms,
               scene.p_mid_2ms, full.p_mid_2ms, none.p_mid_late, scene.p_mid_late, full.p_mid_late, hydro,
               none.vy_max, scene.vy_max, full.vy_max, fall, none.gas_n_20ms, scene.gas_n_20ms, full.gas_n_20ms);
   for (const Column* c : {&scene, &full}) {
+    EXPECT_NEAR(c->p_mid_2ms, hydro, 0.05 * hydro);  // hydrostatic from the start
     EXPECT_NEAR(c->p_mid_late, hydro, 0.15 * hydro);
-    EXPECT_LT(c->vy_max, 0.1 * fall);
+    EXPECT_LT(c->vy_max, 0.03 * fall);
     EXPECT_LT(c->gas_n_20ms, 1.08);
   }
-  EXPECT_NEAR(full.p_mid_2ms, hydro, 0.05 * hydro);  // full closure: hydrostatic from the start
-  EXPECT_LT(full.vy_max, 0.02 * fall);
   // The defect the closure removes: the column falls.
   EXPECT_LT(none.p_mid_2ms, 0.5 * hydro);
   EXPECT_GT(none.vy_max, 0.25 * fall);

@@ -50,14 +50,14 @@ TEST(BubbleRefinementLong, DensityByPositionKeepsHalfSpacingStable) {
 }
 
 // With tension the bubble holds together at half spacing, without it it splits as at the paper's spacing (R = 8.8 l0
-// here, 4.4 in bubble.json, where the tensioned bubble keeps 40-43 of 60 through its rise: BubbleRise). Measured
-// (2026-12-23, session 15, the scenes' settings with rows 90 % closed, Courant 0.2, 1 thread, 363 s for the test): CSF
-// largest >= 197 of 248 until its burst at 0.189 s at the surface, 189 of its gas particles escaped by 0.25 s; no
-// tension down to 53 by 0.19 s, its gas staying in the water. (Fully closed rows: 197, burst 0.206 s, 187 escaped; no
-// tension 49. Before the CSF's conditioning guard, sim/mps/surface_tension.cpp, the tensioned run diverged at 0.220 s
-// in the splash after the burst: a free-surface water particle with three neighbours at 33 m/s; with the rows 90 %
-// closed it first failed at 0.211 s on a closure row without pairs, a lone gas particle, now left out of the
-// closure: sim/mps/projection.cpp.)
+// here, 4.4 in bubble.json, where the tensioned bubble keeps 41-44 of 60 until its burst: BubbleRise). Measured
+// (2026-12-23, session 15, the scenes' settings: rows closed but for 10 % at the water/air interface, Courant 0.2,
+// 1 thread, 266 s for the test): CSF largest >= 208 of 248 until its burst at 0.214 s at the surface, 184 of its gas
+// particles escaped by 0.25 s; no tension down to 49 by 0.19 s. (Fully closed rows: 197, burst 0.206 s, 187 escaped;
+// no tension 49. Before the CSF's conditioning guard, sim/mps/surface_tension.cpp, the tensioned run diverged at
+// 0.220 s in the splash after the burst: a free-surface water particle with three neighbours at 33 m/s; with a
+// closure fraction it once failed at 0.211 s on a closure row without pairs, a lone gas particle, now left out of
+// the closure: sim/mps/projection.cpp.)
 TEST(BubbleRefinementLong, WithTensionTheHalfSpacingBubbleStaysOneBody) {
   const auto csf = validation::run_bubble_rise(refined("", 0, 0.2), 0.25);
   ASSERT_FALSE(csf.diverged) << csf.diagnosis;
@@ -70,8 +70,8 @@ TEST(BubbleRefinementLong, WithTensionTheHalfSpacingBubbleStaysOneBody) {
   const std::size_t escaped = csf.frames.back().escaped_total;
   std::printf("l0 = 0.5 mm: largest cluster >= %zu of 248 until the CSF bubble's burst at %.3f s (%zu escaped by "
               "0.25 s); no tension >= %zu until 0.19 s\n", csf_min, csf.burst_time, escaped, none_min);
-  EXPECT_GE(csf_min, 170u);   // measured 197
-  EXPECT_LT(none_min, 124u);  // measured 53
+  EXPECT_GE(csf_min, 186u);   // three quarters; measured 208
+  EXPECT_LT(none_min, 124u);  // measured 49
   EXPECT_GT(csf.burst_time, 0.15);
-  EXPECT_GE(escaped, 124u);   // measured 189
+  EXPECT_GE(escaped, 124u);   // measured 184
 }

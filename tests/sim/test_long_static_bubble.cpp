@@ -12,11 +12,12 @@
 // (projection_closure_fraction 1) the settled jump in this closed tank was far too low: -73.9 / -67.8 / -58.2 % (the
 // same without shifting, -74.8 % at R = 4.4; the velocity source diverges), because the gas spreads into the water
 // (rms radius 3.2 -> 6.3 mm by 1 s; open rows 3.1 -> 3.5): the open rows' uniform-pressure push had kept the phases
-// apart (docs/bubble.md). Since session 15 the scenes close 90 % of each row's sum (fraction 0.9), and the rest of
-// the push keeps the gas together: measured (2026-12-23, session 15) +8.1 / -3.4 / -7.3 % with the gas at 1.15 /
-// 1.08 / 1.18 R/sqrt(2) at 1 s (fully closed 2.03 at R = 4.4; 27-30 s of stepping per radius); with the rows open
-// -4.9 / -2.4 / -7.3 % (gas at 1.19 / 1.14 / 1.23 R/sqrt(2)). The full closure's defect is asserted at R = 4.4, so
-// that a change that repairs it (or breaks the fraction's repair) shows here.
+// apart (docs/bubble.md). Since session 15 the scenes close 90 % of the rows' sums on the pairs at the water/air
+// interface (projection_closure_fraction 0.9), and the push left there keeps the gas together: measured (2026-12-23,
+// session 15) +3.0 / -6.5 / -6.8 % with the gas at 0.97 / 1.02 / 1.14 R/sqrt(2) at 1 s (fully closed 2.03 at R =
+// 4.4; 24-27 s of stepping per radius); with the fraction on every pair +8.1 / -3.4 / -7.3 % (1.15 / 1.08 / 1.18);
+// with the rows open -4.9 / -2.4 / -7.3 % (1.19 / 1.14 / 1.23). The full closure's defect is asserted at R = 4.4,
+// so that a change that repairs it (or breaks the fraction's repair) shows here.
 #include <cmath>
 #include <cstdio>
 
@@ -52,7 +53,7 @@ TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
                 "Pa, sigma/R = %.2f Pa, error %+.1f%% (%d samples, %.1f s), gas rms radius %.2f mm (compact %.2f)\n",
                 j["solver"]["projection_closure_fraction"].get<double>(), R_l0, r.dp, r.dp_exact, 100 * err,
                 r.samples, r.wall_seconds, 1e3 * r.gas_rms_radius, 1e3 * R_l0 * 0.001 / std::sqrt(2.0));
-    EXPECT_LT(r.gas_rms_radius, 1.35 * R_l0 * 0.001 / std::sqrt(2.0)) << "R = " << R_l0;  // the gas stays together
+    EXPECT_LT(r.gas_rms_radius, 1.25 * R_l0 * 0.001 / std::sqrt(2.0)) << "R = " << R_l0;  // the gas stays together
     ASSERT_FALSE(r.diverged) << "R = " << R_l0 << ": " << r.diagnosis;
     EXPECT_GT(r.samples, 900) << "R = " << R_l0;
     EXPECT_LT(std::abs(err), tolerance) << "R = " << R_l0;

@@ -8,6 +8,7 @@
 // (the pressure correction removed 76 %, viscosity 2 %); corrected 0.90 (pressure 8 %, viscosity 2 %).
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -102,13 +103,21 @@ TEST(ProjectionDensity, PositionUniformIsPositionForOneDensity) {
 // removes it: -D^T 1 = 0 for every fluid particle of the Taylor-Green cell (all interior to the closed box), after the
 // flow has strained the lattice. Measured (2026-12-23, after 0.1 s): largest |D^T 1| relative to the mean |entry| of D
 // 6.5 without the closure, 1.5e-11 with it (the closure's relative 1e-12 on L's diagonal).
-// projection_closure_fraction f scales the correction, so a fraction (1 - f) of the MPS rows' push is left (the bubble
-// scenes keep a tenth: docs/bubble.md); measured after 0.1 s: 0.42 with f = 0.9 and 1.07 with 0.8, against the open
-// rows' 6.5 (the runs' arrangements differ: the push is taken on each run's own state).
+// projection_closure_fraction f < 1 applies f times the correction on the pairs touching an interface particle (one
+// with a particle of another fluid within re_gradient; the bubble scenes: 0.9, docs/bubble.md), so a part of the MPS
+// push is left there and only there. The same cell made of two fluids of one density (x < 0.5 and x > 0.5),
+// classified after 0.1 s of the flow: measured (2026-12-23) largest push at interface particles 0.475 with f = 0.9
+// (the open rows' 6.5 everywhere), and 1.4e-11 at particles with no other fluid within 3 re_gradient.
 TEST(ProjectionClosure, ZeroSumRowsLetAUniformPressurePushNothing) {
+  struct Push { double worst = 0.0, interface = 0.0, far = 0.0; };
   auto push = [](const std::string& closure, double fraction = 1.0) {
     auto j = taylor_green_json("mps", "position", closure);
-    j["solver"]["projection_closure_fraction"] = fraction;
+    if (fraction < 1.0) {
+      j["solver"]["projection_closure_fraction"] = fraction;
+      j["materials"]["liquid2"] = j["materials"]["liquid"];
+      j["fluid"] = nlohmann::json::parse(R"([{"material": "liquid", "box": {"min": [0, 0], "max": [0.5, 1]}},
+                                             {"material": "liquid2", "box": {"min": [0.5, 0], "max": [1, 1]}}])");
+    }
     Simulation<2> sim(test::scene_from(j));
     auto& p = sim.solver().particles();
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -129,23 +138,35 @@ TEST(ProjectionClosure, ZeroSumRowsLetAUniformPressurePushNothing) {
         ++count;
       }
     scale /= double(count);
-    double worst = 0.0;
     const auto& q = sim.solver().particles();
+    // The distance from each fluid particle to the nearest fluid particle of the other material.
+    auto other = [&](std::size_t i) {
+      double d2 = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.type[k] == ParticleType::Fluid && q.material[k] != q.material[i])
+          d2 = std::min(d2, (q.x[k] - q.x[i]).squaredNorm());
+      return std::sqrt(d2);
+    };
+    const double re = 2.1 * 0.05;
+    Push r;
     for (std::size_t i = 0; i < q.size(); ++i)
       if (vi[i] >= 0) {
         const double v = Eigen::Vector2d(col.segment<2>(Eigen::Index(vi[i]) * 2)).norm() / scale;
-        worst = std::max(worst, v);
+        r.worst = std::max(r.worst, v);
+        const double d = other(i);
+        if (d < re) r.interface = std::max(r.interface, v);
+        if (d > 3 * re) r.far = std::max(r.far, v);
       }
-    return worst;
+    return r;
   };
-  const double none = push("none"), zero_sum = push("zero_sum"), partial = push("zero_sum", 0.9),
-               partial2 = push("zero_sum", 0.8);
-  std::printf("largest |D^T 1| / mean |D entry| after 0.1 s: none %.3g, zero_sum %.3g, zero_sum at fraction 0.9 %.3g, "
-              "0.8 %.3g\n", none, zero_sum, partial, partial2);
-  EXPECT_GT(none, 0.05);  // the lattice has been strained: the MPS rows no longer sum to zero
-  EXPECT_LT(zero_sum, 1e-9);
-  // A fraction of the open rows' push of the order of 1 - f (each run strains the cell a little differently).
-  EXPECT_GT(partial, 0.03 * none);
-  EXPECT_LT(partial, 0.15 * none);
-  EXPECT_GT(partial2, partial);
+  const Push none = push("none"), zero_sum = push("zero_sum"), partial = push("zero_sum", 0.9);
+  std::printf("largest |D^T 1| / mean |D entry| after 0.1 s: none %.3g, zero_sum %.3g; two fluids at fraction 0.9: "
+              "interface particles %.3g, farther than 3 re from the other fluid %.3g\n", none.worst, zero_sum.worst,
+              partial.interface, partial.far);
+  EXPECT_GT(none.worst, 0.05);  // the lattice has been strained: the MPS rows no longer sum to zero
+  EXPECT_LT(zero_sum.worst, 1e-9);
+  // At the interface a part of the open rows' push of the order of 1 - f; away from it none.
+  EXPECT_GT(partial.interface, 0.03 * none.worst);
+  EXPECT_LT(partial.interface, 0.3 * none.worst);
+  EXPECT_LT(partial.far, 1e-9);
 }
