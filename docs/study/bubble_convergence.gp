@@ -1,6 +1,6 @@
 set terminal pngcairo size 1400,650 font ',10' noenhanced
 set output 'bubble_convergence.png'
-set multiplot layout 1,2 title "rise vs particle spacing (2-core Debian 12 VM, 1 thread, 2026-12-23)\nmean rise 0.06-0.18 s: no observed order (differences +0.007541, -0.003255 not monotone and shrinking)\nlargest rise velocity: no asymptotic order (the differences shrink by 1.05 a level, fitted order 0.14)\nheight at 0.2 s: no observed order (differences -0.002087, +0.00306 not monotone and shrinking)"
+set multiplot layout 1,2 title "rise vs particle spacing (2-core Debian 12 VM, 1 thread, 2026-12-23)\nmean rise 0.06-0.18 s: no observed order (differences -0.003255, -0.007775 not monotone and shrinking)\nlargest rise velocity: plateau (fitted order 13.8 is not an asymptotic order), limit 0.135\nheight at 0.2 s: plateau (fitted order 7.2 is not an asymptotic order), limit 0.02806"
 set logscale x
 set grid
 set key bottom left
