@@ -292,10 +292,10 @@ TEST(BubbleStability, WaterOverAnAirBubbleStaysHydrostatic) {
   const double hydro = 1000.0 * 9.81 * (0.034 - 0.020), fall = 9.81 * 0.02;
   const Column none = column("none", 0), scene = column("zero_sum", 0), full = column("zero_sum", 1.0);
   std::printf("none / scene (closure fraction 0.9 at the interface) / full closure: pressure at y = 20 mm, 2 ms %.1f "
-              "/ %.1f / %.1f Pa, 10-40 ms %.1f / %.1f / %.1f Pa (hydrostatic %.1f); largest mean fluid |vy| over 0-40 ms %.4f / %.4f / "
-              "%.4f m/s (free fall at 20 ms %.3f); gas n/n0 at 20 ms %.3f / %.3f / %.3f\n", none.p_mid_2ms,
-              scene.p_mid_2ms, full.p_mid_2ms, none.p_mid_late, scene.p_mid_late, full.p_mid_late, hydro,
-              none.vy_max, scene.vy_max, full.vy_max, fall, none.gas_n_20ms, scene.gas_n_20ms, full.gas_n_20ms);
+              "/ %.1f / %.1f Pa, 10-40 ms %.1f / %.1f / %.1f Pa (hydrostatic %.1f); largest mean fluid |vy| over "
+              "0-40 ms %.4f / %.4f / %.4f m/s (free fall at 20 ms %.3f); gas n/n0 at 20 ms %.3f / %.3f / %.3f\n",
+              none.p_mid_2ms, scene.p_mid_2ms, full.p_mid_2ms, none.p_mid_late, scene.p_mid_late, full.p_mid_late,
+              hydro, none.vy_max, scene.vy_max, full.vy_max, fall, none.gas_n_20ms, scene.gas_n_20ms, full.gas_n_20ms);
   for (const Column* c : {&scene, &full}) {
     EXPECT_NEAR(c->p_mid_2ms, hydro, 0.05 * hydro);  // hydrostatic from the start
     EXPECT_NEAR(c->p_mid_late, hydro, 0.15 * hydro);

@@ -70,6 +70,7 @@ TEST(StaticBubbleLong, FullyClosedRowsLetTheGasSpread) {
   std::printf("settled static bubble, rows fully closed, R = 4.4 l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%, "
               "gas rms radius %.2f mm (compact 3.11)\n", r.dp, r.dp_exact, 100 * err, 1e3 * r.gas_rms_radius);
   ASSERT_FALSE(r.diverged) << r.diagnosis;
-  EXPECT_LT(err, -0.4) << "the fully closed rows' settled Laplace jump is now right: update this test and docs/bubble.md";
+  EXPECT_LT(err, -0.4) << "the fully closed rows' settled Laplace jump is now right: update this test and "
+                          "docs/bubble.md";
   EXPECT_GT(r.gas_rms_radius, 1.6 * 0.0044 / std::sqrt(2.0)) << "the gas no longer spreads: update this test";
 }
