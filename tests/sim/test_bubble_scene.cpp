@@ -72,6 +72,9 @@ TEST(BubbleScene, KeysAreChecked) {
   bad = j;
   bad["solver"]["ppe_density"] = "harmonic";
   expect_error(bad, "/solver/ppe_density");
+  bad = j;
+  bad["solver"]["projection_closure_fraction"] = 1.5;  // a fraction of the closure: [0, 1]
+  expect_error(bad, "/solver/projection_closure_fraction");
 }
 
 TEST(BubbleMetrics, ClustersAndShape) {
