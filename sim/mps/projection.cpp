@@ -110,11 +110,7 @@ void MpsSolver<D>::assemble_projection(double dt) {
       }
     }
     shaped_row[r] = shaped;
-    // A row with no pair (a lone gas particle in a splash: gas is never Dirichlet) sums to zero already and would
-    // be a zero pivot of the closure's system (at l0 = 0.5 mm after the burst, t = 0.211 s).
-    bool paired = false;
-    for_pairs(k, [&](auto, const Vec&, double) { paired = true; });
-    closable_row[r] = !open && is_fluid(k) && paired;
+    closable_row[r] = !open && is_fluid(k);
   }
   // Closed control volumes (projection_closure "zero_sum"). MPS pair vectors e_kj are antisymmetric, but their sum
   // s_k over a row vanishes only on a symmetric neighbourhood, so -D^T (the momentum-conserving gradient) pushes a
@@ -177,8 +173,10 @@ void MpsSolver<D>::assemble_projection(double dt) {
           if (rj >= 0 && in[rj] >= 0) lt.emplace_back(int(q), in[rj], -om);
         });
         // A component of closed rows touching no c = 0 row (none seen in practice) would leave L singular with a
-        // consistent right-hand side (its pair vectors cancel in the sum); the relative 1e-12 keeps it definite.
-        lt.emplace_back(int(q), int(q), diag * (1.0 + 1e-12));
+        // consistent right-hand side (its pair vectors cancel in the sum); the relative 1e-12 keeps it definite. A
+        // row with no pair at all (a lone gas particle in a splash: gas is never Dirichlet) sums to zero already:
+        // c = 0 there (its zero diagonal had made the factorisation fail, at l0 = 0.5 mm after the burst).
+        lt.emplace_back(int(q), int(q), diag > 0.0 ? diag * (1.0 + 1e-12) : 1.0);
       }
       SparseMatrix L(Eigen::Index(members.size()), Eigen::Index(members.size()));
       L.setFromTriplets(lt.begin(), lt.end());
