@@ -88,13 +88,14 @@ void NeighborGrid<D>::build(const std::vector<Vec>& x, double cell_size, const s
   for (std::size_t i = 0; i < n; ++i)
     if (keys[i] != UINT32_MAX) ++cell_start_[keys[i] + 1];
   for (std::size_t c = 0; c < static_cast<std::size_t>(cells); ++c) cell_start_[c + 1] += cell_start_[c];
-  sorted_.assign(cell_start_.back(), 0);
+  gridded_ = cell_start_.back();
+  sorted_.assign(gridded_ + 4, 0);  // + 4: the search reads four candidates at a time and may overrun a run
   std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i)
     if (keys[i] != UINT32_MAX) sorted_[fill[keys[i]]++] = static_cast<std::uint32_t>(i);
   // Positions in cell order: a neighbour search streams through them instead of gathering x[sorted_[s]].
-  for (auto& a : xf_) a.assign(sorted_.size() + 4, 0.0f);  // + 4: the search's four-wide loads may overrun a run
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sorted_.size(), 4096), [&](const auto& r) {
+  for (auto& a : xf_) a.assign(gridded_ + 4, 0.0f);  // + 4 as sorted_
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, gridded_, 4096), [&](const auto& r) {
     for (std::size_t s = r.begin(); s != r.end(); ++s)
       for (int k = 0; k < D; ++k) xf_[k][s] = static_cast<float>(x[sorted_[s]][k] - origin_[k]);
   });
@@ -130,7 +131,7 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
       const std::size_t before = used;
       for_each_neighbor_run(cell_of(xi), [&](std::int64_t first, std::int64_t last) {
         const std::uint32_t s0 = cell_start_[first], e = cell_start_[last + 1];
-        if (local.size() < used + (e - s0)) local.resize(2 * (used + (e - s0)));
+        if (local.size() < used + (e - s0) + 4) local.resize(2 * (used + (e - s0) + 4));  // + 4: see below
         std::uint32_t* out_p = local.data() + used;
 #if defined(MPSFX_NEIGHBOR_SSE2)
         // Four candidates at a time: their float distances, two compares, and the lanes that pass as bit masks; the
@@ -156,11 +157,13 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
             if ((x[sorted_[q + b]] - xi).squaredNorm() < r2) in |= 1u << b;
             border &= border - 1;
           }
-          while (in) {
-            const std::uint32_t j = sorted_[q + __builtin_ctz(in)];
+          // Branch-free compaction: all four candidates are written, each kept by advancing past it. A loop over
+          // the set bits instead runs 0-4 times at random once the fluid is disordered, and its mispredictions
+          // made the search 2.7x slower after the dam break's first 0.1 s than on the near-lattice start.
+          for (int b = 0; b < 4; ++b) {
+            const std::uint32_t j = sorted_[q + b];
             *out_p = j;
-            out_p += j != i;
-            in &= in - 1;
+            out_p += ((in >> b) & 1u) & static_cast<unsigned>(j != i);
           }
         }
 #else

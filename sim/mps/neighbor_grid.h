@@ -29,7 +29,9 @@ public:
   void build(const std::vector<Vec>& x, double cell_size, const std::vector<char>* include = nullptr);
 
   // Permutation that orders the gridded particles by cell (for memory locality); excluded ones are dropped.
-  std::vector<std::uint32_t> cell_order() const { return sorted_; }
+  std::vector<std::uint32_t> cell_order() const {
+    return {sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(gridded_)};
+  }
 
   // Neighbours within `radius` (<= cell size) of every particle with need[i] != 0 (empty rows elsewhere).
   // x must be the positions the grid was built from: candidates are read from the grid's cell-ordered copy.
@@ -56,7 +58,8 @@ private:
   Vec origin_;
   Eigen::Matrix<int, D, 1> dims_;
   std::vector<std::uint32_t> cell_start_;  // size cells + 1
-  std::vector<std::uint32_t> sorted_;      // particle indices ordered by cell
+  std::vector<std::uint32_t> sorted_;      // particle indices ordered by cell (gridded_ of them, then 4 of padding)
+  std::size_t gridded_ = 0;
   // Their positions relative to origin_, in the same order, one float array per axis: the search tests every
   // candidate in float, several at a time, and only candidates within rounding of the radius in double
   // (find_neighbors), so the lists are exactly those of a double-precision test.
