@@ -9,9 +9,85 @@
 #if defined(__SSE2__) && !defined(MPSFX_SCALAR_NEIGHBOR_SEARCH)
 #define MPSFX_NEIGHBOR_SSE2 1
 #include <emmintrin.h>
+// Eight at a time where the CPU has AVX2 (chosen at run time; the build itself targets baseline x86-64).
+#if defined(__x86_64__) && defined(__GNUC__)
+#define MPSFX_NEIGHBOR_AVX2 1
+#include <atomic>
+#include <immintrin.h>
+#endif
 #endif
 
 namespace mpsfx::mps {
+
+#if defined(MPSFX_NEIGHBOR_AVX2)
+namespace {
+
+std::atomic<bool> g_avx2_allowed{true};
+
+bool use_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+  return has && g_avx2_allowed.load(std::memory_order_relaxed);
+}
+
+// kCompress[m]: the lanes set in the 8-bit mask m, in ascending order, then zeros: a permutation that moves a
+// group's kept candidates to its front.
+struct CompressTable {
+  alignas(32) std::int32_t lane[256][8];
+};
+constexpr CompressTable make_compress_table() {
+  CompressTable t{};
+  for (int m = 0; m < 256; ++m) {
+    int k = 0;
+    for (int b = 0; b < 8; ++b)
+      if ((m >> b) & 1) t.lane[m][k++] = b;
+  }
+  return t;
+}
+constexpr CompressTable kCompress = make_compress_table();
+
+// The candidates s0 .. e-1 of one run, eight at a time: the same float test and double test of the shell between
+// in2 and out2 as the four-wide loop in find_neighbors, so the same lists in the same order; the kept candidates
+// are packed by one permutation and stored eight wide (up to seven entries past the kept ones are scratch).
+template <int D>
+__attribute__((target("avx2,popcnt"))) std::uint32_t* scan_run_avx2(
+    const float* px, const float* py, const float* pz, const std::uint32_t* sorted, std::uint32_t s0, std::uint32_t e,
+    const float* xif, float in2, float out2, const Eigen::Matrix<double, D, 1>* x, const Eigen::Matrix<double, D, 1>& xi,
+    double r2, std::uint32_t self, std::uint32_t* out) {
+  const __m256 vin = _mm256_set1_ps(in2), vout = _mm256_set1_ps(out2);
+  const __m256 cx = _mm256_set1_ps(xif[0]), cy = _mm256_set1_ps(xif[1]), cz = _mm256_set1_ps(xif[D - 1]);
+  const __m256i vself = _mm256_set1_epi32(static_cast<int>(self));
+  for (std::uint32_t q = s0; q < e; q += 8) {
+    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(px + q), cx), dy = _mm256_sub_ps(_mm256_loadu_ps(py + q), cy);
+    __m256 d2 = _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy));
+    if constexpr (D == 3) {
+      const __m256 dz = _mm256_sub_ps(_mm256_loadu_ps(pz + q), cz);
+      d2 = _mm256_add_ps(d2, _mm256_mul_ps(dz, dz));
+    }
+    const unsigned live = e - q >= 8 ? 0xFFu : (1u << (e - q)) - 1u;
+    unsigned in = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(d2, vin, _CMP_LT_OQ))) & live;
+    unsigned border = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(d2, vout, _CMP_LT_OQ))) & live & ~in;
+    while (border) [[unlikely]] {
+      const int b = __builtin_ctz(border);
+      if ((x[sorted[q + b]] - xi).squaredNorm() < r2) in |= 1u << b;
+      border &= border - 1;
+    }
+    const __m256i idx = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sorted + q));
+    in &= ~static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(idx, vself))));
+    const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.lane[in]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_permutevar8x32_epi32(idx, perm));
+    out += __builtin_popcount(in);
+  }
+  return out;
+}
+
+}  // namespace
+
+void allow_avx2_neighbor_search(bool allowed) { g_avx2_allowed.store(allowed, std::memory_order_relaxed); }
+bool avx2_neighbor_search_active() { return use_avx2(); }
+#else
+void allow_avx2_neighbor_search(bool) {}
+bool avx2_neighbor_search_active() { return false; }
+#endif
 
 template <int D>
 Eigen::Matrix<int, D, 1> NeighborGrid<D>::cell_of(const Vec& p) const {
@@ -89,12 +165,12 @@ void NeighborGrid<D>::build(const std::vector<Vec>& x, double cell_size, const s
     if (keys[i] != UINT32_MAX) ++cell_start_[keys[i] + 1];
   for (std::size_t c = 0; c < static_cast<std::size_t>(cells); ++c) cell_start_[c + 1] += cell_start_[c];
   gridded_ = cell_start_.back();
-  sorted_.assign(gridded_ + 4, 0);  // + 4: the search reads four candidates at a time and may overrun a run
+  sorted_.assign(gridded_ + kPad, 0);  // the search reads up to eight candidates at a time and may overrun a run
   std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i)
     if (keys[i] != UINT32_MAX) sorted_[fill[keys[i]]++] = static_cast<std::uint32_t>(i);
   // Positions in cell order: a neighbour search streams through them instead of gathering x[sorted_[s]].
-  for (auto& a : xf_) a.assign(gridded_ + 4, 0.0f);  // + 4 as sorted_
+  for (auto& a : xf_) a.assign(gridded_ + kPad, 0.0f);  // padded as sorted_
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, gridded_, 4096), [&](const auto& r) {
     for (std::size_t s = r.begin(); s != r.end(); ++s)
       for (int k = 0; k < D; ++k) xf_[k][s] = static_cast<float>(x[sorted_[s]][k] - origin_[k]);
@@ -115,6 +191,9 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
   const float in2 = static_cast<float>(std::max(radius - margin, 0.0) * std::max(radius - margin, 0.0));
   const float out2 = static_cast<float>((radius + margin) * (radius + margin));
   out.offset.assign(n + 1, 0);
+#if defined(MPSFX_NEIGHBOR_AVX2)
+  const bool avx2 = use_avx2();
+#endif
   // One pass: fixed blocks of particles fill their own buffers, which are then concatenated in block order.
   // Block boundaries do not depend on the thread count, so neither does the result.
   constexpr std::size_t kBlock = 512;
@@ -131,8 +210,17 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
       const std::size_t before = used;
       for_each_neighbor_run(cell_of(xi), [&](std::int64_t first, std::int64_t last) {
         const std::uint32_t s0 = cell_start_[first], e = cell_start_[last + 1];
-        if (local.size() < used + (e - s0) + 4) local.resize(2 * (used + (e - s0) + 4));  // + 4: see below
+        // + kPad: the wide loops store a whole group, kept or not, past the last kept candidate.
+        if (local.size() < used + (e - s0) + kPad) local.resize(2 * (used + (e - s0) + kPad));
         std::uint32_t* out_p = local.data() + used;
+#if defined(MPSFX_NEIGHBOR_AVX2)
+        if (avx2) {
+          out_p = scan_run_avx2<D>(xf_[0].data(), xf_[1].data(), xf_[D - 1].data(), sorted_.data(), s0, e, xif, in2,
+                                   out2, x.data(), xi, r2, static_cast<std::uint32_t>(i), out_p);
+          used = static_cast<std::size_t>(out_p - local.data());
+          return;
+        }
+#endif
 #if defined(MPSFX_NEIGHBOR_SSE2)
         // Four candidates at a time: their float distances, two compares, and the lanes that pass as bit masks; the
         // kept ones are written in candidate order (the same lists as the scalar loop below). The loads may read up

@@ -58,7 +58,8 @@ private:
   Vec origin_;
   Eigen::Matrix<int, D, 1> dims_;
   std::vector<std::uint32_t> cell_start_;  // size cells + 1
-  std::vector<std::uint32_t> sorted_;      // particle indices ordered by cell (gridded_ of them, then 4 of padding)
+  static constexpr std::size_t kPad = 8;  // the search's widest group
+  std::vector<std::uint32_t> sorted_;      // particle indices ordered by cell (gridded_ of them, then kPad of padding)
   std::size_t gridded_ = 0;
   // Their positions relative to origin_, in the same order, one float array per axis: the search tests every
   // candidate in float, several at a time, and only candidates within rounding of the radius in double
@@ -66,6 +67,11 @@ private:
   std::array<std::vector<float>, D> xf_;
   double extent_ = 0.0;  // largest |x - origin_| of a gridded particle (bounds the float rounding)
 };
+
+// The search tests candidates eight at a time (AVX2) where the CPU has it, else four (SSE2); the lists are the same.
+// Tests switch AVX2 off to check the four-wide loop on machines that have both.
+void allow_avx2_neighbor_search(bool allowed);
+bool avx2_neighbor_search_active();
 
 // Reference: O(N^2) search, for tests.
 template <int D>
