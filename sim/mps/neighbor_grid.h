@@ -4,6 +4,7 @@
 // cell keep ascending index order, so neighbour lists come out in the same order for any thread count.
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,6 +33,9 @@ public:
   std::vector<std::uint32_t> cell_order() const {
     return {sorted_.begin(), sorted_.begin() + static_cast<std::ptrdiff_t>(gridded_)};
   }
+  // The same, without a copy. find_neighbors writes each list in this order (its runs of cells ascend, and each
+  // run is a contiguous range of it), so numbering particles by it numbers every list's entries ascending.
+  std::span<const std::uint32_t> cell_order_view() const { return {sorted_.data(), gridded_}; }
 
   // Neighbours within `radius` (<= cell size) of every particle with need[i] != 0 (empty rows elsewhere).
   // x must be the positions the grid was built from: candidates are read from the grid's cell-ordered copy.

@@ -1,6 +1,7 @@
 #include "sim/mps/solver.h"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -307,15 +308,23 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   if (s_.compressibility <= 0) pin_isolated_clusters();
   unknown_.assign(n, -1);
   row_particle_.clear();
-  for (std::size_t i = 0; i < n; ++i)
-    if (need_[i] && !surface_[i] && has_pressure(i)) {
+  auto add_row = [&](std::size_t i) {
+    if (unknown_[i] < 0 && need_[i] && !surface_[i] && has_pressure(i)) {
       unknown_[i] = static_cast<int>(row_particle_.size());
       row_particle_.push_back(static_cast<std::uint32_t>(i));
     }
+  };
   if (projection()) {
+    for (std::size_t i = 0; i < n; ++i) add_row(i);
     assemble_projection(dt);
     return;
   }
+  // Rows in the neighbour grid's cell order: every neighbour list is in that order, so each row's columns come out
+  // ascending as they are written (numbered by particle index, rows needed a sort that took a third of the
+  // assembly once particles had moved between the arrays' cell-order sorts). Particles outside the grid (non-finite
+  // positions, reported by check()) keep a row, after the others.
+  for (const auto i : grid_.cell_order_view()) add_row(i);
+  for (std::size_t i = 0; i < n; ++i) add_row(i);
   const std::size_t m = row_particle_.size();
   const double re2 = cl_.re * cl_.re;
   double rho_ref = 0.0;
@@ -374,7 +383,7 @@ void MpsSolver<D>::assemble_ppe(double dt) {
       double diag = alpha * scale;
       int* ip = inner + count[r];
       double* vp = values + count[r];
-      int len = 0;
+      int len = 0, below = 0;  // below: columns left of the diagonal
       for (auto k = noff[i]; k < noff[i + 1]; ++k) {
         const auto j = nidx[k];
         if (type[j] == ParticleType::DummyWall) continue;
@@ -383,21 +392,20 @@ void MpsSolver<D>::assemble_ppe(double dt) {
         const double lap = lap_w ? lap_ppe_.scale * lap_w[k] : lap_ppe_(std::sqrt(r2));
         const double c = lap / (uniform_rho ? rho_ref : pair_rho(i, j));
         diag += c;
-        if (unk[j] >= 0) { ip[len] = unk[j]; vp[len] = -c; ++len; }
+        // Written whether or not j has a row, kept by advancing (no branch on the neighbour's kind): a slot past
+        // the row's kept entries is at most the diagonal's, written below.
+        ip[len] = unk[j];
+        vp[len] = -c;
+        below += unk[j] >= 0 && unk[j] < static_cast<int>(r);
+        len += unk[j] >= 0;
       }
-      ip[len] = static_cast<int>(r);
-      vp[len] = diag;
+      // The columns ascend already (rows and lists in cell order); the diagonal goes in its place among them.
+      std::move_backward(ip + below, ip + len, ip + len + 1);
+      std::move_backward(vp + below, vp + len, vp + len + 1);
+      ip[below] = static_cast<int>(r);
+      vp[below] = diag;
       ++len;
-      // Columns must ascend. Neighbour lists follow the cell order of the last sort, so rows are nearly sorted
-      // already: insertion sort is linear on them.
-      for (int a = 1; a < len; ++a) {
-        const int col = ip[a];
-        const double val = vp[a];
-        int b = a;
-        for (; b > 0 && col < ip[b - 1]; --b) { ip[b] = ip[b - 1]; vp[b] = vp[b - 1]; }
-        ip[b] = col;
-        vp[b] = val;
-      }
+      assert(std::is_sorted(ip, ip + len));
       const double dn = (p_.n[i] - cn_.n0) / cn_.n0;
       double src;
       if (mixed) {
