@@ -362,7 +362,10 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   }, 256);
   for (std::size_t r = 0; r < m; ++r) count[r + 1] += count[r];
   // Fill A's compressed arrays in place (symmetric: its CSR arrays are also its CSC arrays).
-  A_.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
+  A_.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));  // keeps the value and index storage
+  // Headroom: Eigen grows the storage to the exact count, which changes every step, and each fresh allocation is
+  // paid again as a page fault per 4 kB written (at 64k particles these faults were most of the assembly's stores).
+  if (A_.data().allocatedSize() < count[m]) A_.data().reserve(count[m] + count[m] / 4);
   A_.resizeNonZeros(count[m]);
   std::copy(count.begin(), count.end(), A_.outerIndexPtr());
   int* inner = A_.innerIndexPtr();
