@@ -35,8 +35,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt)
   add_subdirectory(app)  # end-to-end tests of the mpsfx executable
 endif()
 
-# The neighbour search's portable loop, built from the same source without its SSE2 path (x86 builds never use it
-# otherwise). Its own executable: it links that one source file, not mpsfx_sim.
+# The neighbour search built from the same source without its AVX2 path (as on targets other than x86-64; tests_sim
+# also runs the portable loop, with AVX2 switched off at run time). Its own executable: it links that one source
+# file, not mpsfx_sim.
 add_executable(tests_neighbor_scalar ${CMAKE_CURRENT_SOURCE_DIR}/sim/scalar/test_neighbor_scalar.cpp
                                      ${PROJECT_SOURCE_DIR}/sim/mps/neighbor_grid.cpp)
 target_compile_definitions(tests_neighbor_scalar PRIVATE MPSFX_SCALAR_NEIGHBOR_SEARCH)

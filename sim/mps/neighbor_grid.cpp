@@ -5,16 +5,13 @@
 #include <stdexcept>
 
 #include <tbb/parallel_for.h>
-// MPSFX_SCALAR_NEIGHBOR_SEARCH: build the portable loop even where SSE2 is there (tests_neighbor_scalar checks it).
-#if defined(__SSE2__) && !defined(MPSFX_SCALAR_NEIGHBOR_SEARCH)
-#define MPSFX_NEIGHBOR_SSE2 1
-#include <emmintrin.h>
-// Eight at a time where the CPU has AVX2 (chosen at run time; the build itself targets baseline x86-64).
-#if defined(__x86_64__) && defined(__GNUC__)
+// Where the CPU has AVX2 (chosen at run time; the build itself targets baseline x86-64) candidates are tested eight
+// at a time; elsewhere by the portable loop. MPSFX_SCALAR_NEIGHBOR_SEARCH builds the portable loop only
+// (tests_neighbor_scalar).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(MPSFX_SCALAR_NEIGHBOR_SEARCH)
 #define MPSFX_NEIGHBOR_AVX2 1
 #include <atomic>
 #include <immintrin.h>
-#endif
 #endif
 
 namespace mpsfx::mps {
@@ -46,8 +43,10 @@ constexpr CompressTable make_compress_table() {
 constexpr CompressTable kCompress = make_compress_table();
 
 // The candidates s0 .. e-1 of one run, eight at a time: the same float test and double test of the shell between
-// in2 and out2 as the four-wide loop in find_neighbors, so the same lists in the same order; the kept candidates
-// are packed by one permutation and stored eight wide (up to seven entries past the kept ones are scratch).
+// in2 and out2 as the portable loop in find_neighbors, so the same lists in the same order; the kept candidates
+// are packed by one permutation and stored eight wide (up to seven entries past the kept ones are scratch). The
+// survivors are packed without a branch: a loop over the set bits runs 0-8 times at random once the fluid is
+// disordered, and its mispredictions made the search 2.7x slower after the dam break's first 0.1 s.
 template <int D>
 __attribute__((target("avx2,popcnt"))) std::uint32_t* scan_run_avx2(
     const float* px, const float* py, const float* pz, const std::uint32_t* sorted, std::uint32_t s0, std::uint32_t e,
@@ -221,40 +220,6 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
           return;
         }
 #endif
-#if defined(MPSFX_NEIGHBOR_SSE2)
-        // Four candidates at a time: their float distances, two compares, and the lanes that pass as bit masks; the
-        // kept ones are written in candidate order (the same lists as the scalar loop below). The loads may read up
-        // to three floats past the run (build() pads the arrays); those lanes are masked off.
-        const __m128 vin = _mm_set1_ps(in2), vout = _mm_set1_ps(out2);
-        const __m128 cx = _mm_set1_ps(xif[0]), cy = _mm_set1_ps(xif[1]), cz = _mm_set1_ps(xif[D - 1]);
-        const float* px = xf_[0].data();
-        const float* py = xf_[1].data();
-        const float* pz = xf_[D - 1].data();
-        for (std::uint32_t q = s0; q < e; q += 4) {
-          const __m128 dx = _mm_sub_ps(_mm_loadu_ps(px + q), cx), dy = _mm_sub_ps(_mm_loadu_ps(py + q), cy);
-          __m128 d2 = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy));
-          if constexpr (D == 3) {
-            const __m128 dz = _mm_sub_ps(_mm_loadu_ps(pz + q), cz);
-            d2 = _mm_add_ps(d2, _mm_mul_ps(dz, dz));
-          }
-          const unsigned live = e - q >= 4 ? 0xFu : (1u << (e - q)) - 1u;
-          unsigned in = static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(d2, vin))) & live;
-          unsigned border = static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(d2, vout))) & live & ~in;
-          while (border) [[unlikely]] {
-            const int b = __builtin_ctz(border);
-            if ((x[sorted_[q + b]] - xi).squaredNorm() < r2) in |= 1u << b;
-            border &= border - 1;
-          }
-          // Branch-free compaction: all four candidates are written, each kept by advancing past it. A loop over
-          // the set bits instead runs 0-4 times at random once the fluid is disordered, and its mispredictions
-          // made the search 2.7x slower after the dam break's first 0.1 s than on the near-lattice start.
-          for (int b = 0; b < 4; ++b) {
-            const std::uint32_t j = sorted_[q + b];
-            *out_p = j;
-            out_p += ((in >> b) & 1u) & static_cast<unsigned>(j != i);
-          }
-        }
-#else
         constexpr std::uint32_t kChunk = 64;
         std::int32_t verdict[kChunk];  // 2: inside, 1: within rounding of the radius, 0: outside
         for (std::uint32_t c0 = s0; c0 < e; c0 += kChunk) {
@@ -283,7 +248,6 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
             out_p += keep & (j != i);
           }
         }
-#endif
         used = static_cast<std::size_t>(out_p - local.data());
       });
       out.offset[i + 1] = static_cast<std::uint32_t>(used - before);

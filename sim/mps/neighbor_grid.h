@@ -72,8 +72,8 @@ private:
   double extent_ = 0.0;  // largest |x - origin_| of a gridded particle (bounds the float rounding)
 };
 
-// The search tests candidates eight at a time (AVX2) where the CPU has it, else four (SSE2); the lists are the same.
-// Tests switch AVX2 off to check the four-wide loop on machines that have both.
+// The search tests candidates eight at a time (AVX2) where the CPU has it, else by a portable loop; the lists are
+// the same, in the same order. Tests switch AVX2 off to check the portable loop on machines that have it.
 void allow_avx2_neighbor_search(bool allowed);
 bool avx2_neighbor_search_active();
 

@@ -87,35 +87,35 @@ TEST(NeighborGrid, EqualsBruteForce2D) { mpsfx::test::check_neighbors<2>(1); }
 TEST(NeighborGrid, EqualsBruteForce3D) { mpsfx::test::check_neighbors<3>(2); }
 TEST(NeighborGrid, PairsWithinFloatRoundingOfTheRadiusAreDecidedInDouble) { mpsfx::test::check_pairs_at_the_radius(); }
 
-// Where the CPU has AVX2 the search tests eight candidates at a time; the four-wide (SSE2) loop it replaces there
-// must still give the brute force's lists (CPUs without AVX2 run it), and both must give the same lists in the same
-// order (the pair passes sum in list order, so results would otherwise depend on the machine).
-struct FourWideSearch {
-  FourWideSearch() { mpsfx::mps::allow_avx2_neighbor_search(false); }
-  ~FourWideSearch() { mpsfx::mps::allow_avx2_neighbor_search(true); }
+// Where the CPU has AVX2 the search tests eight candidates at a time; the portable loop must still give the brute
+// force's lists (CPUs without AVX2 run it), and both must give the same lists in the same order (the pair passes
+// sum in list order, so results would otherwise depend on the machine).
+struct PortableSearch {
+  PortableSearch() { mpsfx::mps::allow_avx2_neighbor_search(false); }
+  ~PortableSearch() { mpsfx::mps::allow_avx2_neighbor_search(true); }
 };
-TEST(NeighborGrid, FourWideLoopEqualsBruteForce) {
-  FourWideSearch four;
+TEST(NeighborGrid, PortableLoopEqualsBruteForce) {
+  PortableSearch portable;
   EXPECT_FALSE(mpsfx::mps::avx2_neighbor_search_active());
   mpsfx::test::check_neighbors<2>(1);
   mpsfx::test::check_neighbors<3>(2);
   mpsfx::test::check_pairs_at_the_radius();
 }
-TEST(NeighborGrid, EightAndFourWideListsAreIdentical) {
-  if (!mpsfx::mps::avx2_neighbor_search_active()) GTEST_SKIP() << "no AVX2 on this CPU: only the four-wide loop runs";
+TEST(NeighborGrid, Avx2AndPortableListsAreIdentical) {
+  if (!mpsfx::mps::avx2_neighbor_search_active()) GTEST_SKIP() << "no AVX2 on this CPU: only the portable loop runs";
   const auto x = mpsfx::test::random_points<3>(11);
   std::vector<char> need(x.size(), 1);
   NeighborGrid<3> grid;
   grid.build(x, 0.07);
-  NeighborList eight, four;
+  NeighborList eight, portable;
   grid.find_neighbors(x, need, 0.07, eight);
   {
-    FourWideSearch f;
-    grid.find_neighbors(x, need, 0.07, four);
+    PortableSearch off;
+    grid.find_neighbors(x, need, 0.07, portable);
   }
   EXPECT_GT(eight.index.size(), x.size());
-  EXPECT_EQ(eight.offset, four.offset);
-  EXPECT_EQ(eight.index, four.index);
+  EXPECT_EQ(eight.offset, portable.offset);
+  EXPECT_EQ(eight.index, portable.index);
 }
 
 template <int D>

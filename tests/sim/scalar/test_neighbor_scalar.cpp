@@ -1,5 +1,5 @@
-// The neighbour search's portable loop (targets without SSE2), compiled on this machine from the same source
-// with MPSFX_SCALAR_NEIGHBOR_SEARCH: its lists must equal the brute force's as the SIMD path's do (tests_sim).
+// The neighbour search as built for targets other than x86-64 (portable loop only), compiled on this machine from
+// the same source with MPSFX_SCALAR_NEIGHBOR_SEARCH: its lists must equal the brute force's as in tests_sim.
 #include "neighbor_checks.h"
 
 TEST(NeighborGridScalar, EqualsBruteForce2D) { mpsfx::test::check_neighbors<2>(1); }
