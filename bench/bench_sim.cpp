@@ -1,6 +1,8 @@
 // MPS solver benchmarks on the 3D dam break (scenes/dambreak_3d.json: l0 = 0.05 m, 8k fluid particles;
 // scenes/dambreak_3d_fine.json: l0 = 0.025 m, 64k). Each state is taken after 0.1 s of flow, so pressure,
-// free surface and neighbour lists are representative of the run. Counters:
+// free surface and neighbour lists are those of a flowing state; the fluid is still close to its lattice then, and
+// phases whose cost grows with disorder (branch prediction, matrix growth) were 2-3x dearer later in the run until
+// session 16 (docs/performance.md): BM_OneSecond is the figure the targets are stated in. Counters:
 //   particle_steps/s  fluid particles x steps per second (the whole step) or particles/s for a phase
 //   bytes/particle    particle storage + solver scratch (grid, neighbour lists, PPE) per particle
 //   ppe_share         (assembly + solve) / whole step, measured over the BM_Step iterations
