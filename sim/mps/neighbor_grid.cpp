@@ -197,9 +197,12 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
   // Block boundaries do not depend on the thread count, so neither does the result.
   constexpr std::size_t kBlock = 512;
   const std::size_t nblocks = (n + kBlock - 1) / kBlock;
-  std::vector<std::vector<std::uint32_t>> buf(nblocks);
+  // The blocks' buffers persist between calls: grown from empty every call, their reallocations and zero fills cost
+  // about a fifth of the search at 64k particles.
+  if (buf_.size() < nblocks) buf_.resize(nblocks);
+  std::vector<std::size_t> filled(nblocks, 0);
   tbb::parallel_for(std::size_t(0), nblocks, [&](std::size_t b) {
-    auto& local = buf[b];
+    auto& local = buf_[b];
     std::size_t used = 0;
     for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
       if (!need[i] || !x[i].allFinite()) continue;
@@ -252,12 +255,13 @@ void NeighborGrid<D>::find_neighbors(const std::vector<Vec>& x, const std::vecto
       });
       out.offset[i + 1] = static_cast<std::uint32_t>(used - before);
     }
-    local.resize(used);
+    filled[b] = used;
   });
   for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
   out.index.resize(out.offset[n]);
   tbb::parallel_for(std::size_t(0), nblocks, [&](std::size_t b) {
-    std::copy(buf[b].begin(), buf[b].end(), out.index.begin() + out.offset[b * kBlock]);
+    std::copy(buf_[b].begin(), buf_[b].begin() + static_cast<std::ptrdiff_t>(filled[b]),
+              out.index.begin() + out.offset[b * kBlock]);
   });
 }
 
@@ -293,7 +297,10 @@ std::vector<char> NeighborGrid<D>::mark_near(const std::vector<Vec>& x, const st
 
 template <int D>
 std::size_t NeighborGrid<D>::bytes() const {
-  return (cell_start_.capacity() + sorted_.capacity()) * sizeof(std::uint32_t) + D * xf_[0].capacity() * sizeof(float);
+  std::size_t buffers = 0;
+  for (const auto& b : buf_) buffers += b.capacity();
+  return (cell_start_.capacity() + sorted_.capacity() + buffers) * sizeof(std::uint32_t) +
+         D * xf_[0].capacity() * sizeof(float);
 }
 
 template <int D>

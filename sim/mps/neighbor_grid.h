@@ -70,6 +70,8 @@ private:
   // (find_neighbors), so the lists are exactly those of a double-precision test.
   std::array<std::vector<float>, D> xf_;
   double extent_ = 0.0;  // largest |x - origin_| of a gridded particle (bounds the float rounding)
+  // find_neighbors' per-block output buffers, kept between calls (one search at a time per grid).
+  mutable std::vector<std::vector<std::uint32_t>> buf_;
 };
 
 // The search tests candidates eight at a time (AVX2) where the CPU has it, else by a portable loop; the lists are
