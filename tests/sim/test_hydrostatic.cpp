@@ -20,7 +20,8 @@ struct HydroResult {
 // enters the noise. A sample every 0.01 s instead (50 of the ~750 steps), and the noise of the last one alone, made
 // both figures a draw from a chaotic signal: over the solver tolerance (1e-8, 1e-10, 1e-12, CHOLMOD) and two orders
 // of the PPE's rows, the 2D columns gave L2 errors of 0.043-0.133 and single-instant noises of 0.08-0.51, against
-// 0.052-0.064 and 0.22-0.44 measured this way (docs/validation.md).
+// 0.052-0.064 and 0.22-0.44 measured this way (docs/validation.md; that probe stepped in 0.01 s chunks, this test
+// in one: 0.061 / 0.22, 0.055 / 0.35 and, in 3D, 0.053 / 0.089 on 2026-12-24).
 template <int D>
 HydroResult run_hydrostatic(double l0, double w, double h, double d, double t_end, const char* source) {
   auto j = test::hydrostatic_json(D, l0, w, h, d);
@@ -70,7 +71,7 @@ HydroResult run_hydrostatic(double l0, double w, double h, double d, double t_en
 // Bounds: the largest value measured over the perturbations above (docs/validation.md) with ~25-30 % margin. Standard
 // MPS pressure is known to be noisy; the mixed source is not quieter here (0.34-0.43 against 0.23-0.27).
 void report(const char* what, const HydroResult& r) {
-  std::printf("%s: relative L2 error of time-averaged p = %.4f, instantaneous noise = %.4f rho g H, spurious "
+  std::printf("%s: relative L2 error of time-averaged p = %.4f, noise (RMS over the steps) = %.4f rho g H, spurious "
               "velocity rms = %.4f sqrt(gH) (%zu particles)\n", what, r.rel_l2, r.noise, r.vrms, r.count);
 }
 
@@ -93,7 +94,7 @@ TEST(Hydrostatic, Column2DMixedSource) {
 TEST(Hydrostatic, Column3D) {
   const auto r = run_hydrostatic<3>(0.02, 0.2, 0.3, 0.2, 1.2, "standard");
   report("hydrostatic 3D standard l0=0.02 H=0.3", r);
-  EXPECT_LT(r.rel_l2, 0.065);  // measured 0.050-0.051
-  EXPECT_LT(r.noise, 0.14);    // 0.103-0.107
+  EXPECT_LT(r.rel_l2, 0.065);  // measured 0.050-0.053
+  EXPECT_LT(r.noise, 0.14);    // 0.089-0.107
   EXPECT_LT(r.vrms, 0.07);     // 0.054
 }
