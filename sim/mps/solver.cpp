@@ -349,6 +349,14 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   const int* unk = unknown_.data();
   const std::uint32_t* nidx = nl_.index.data();
   const std::uint32_t* noff = nl_.offset.data();
+  // The standard Laplacian's coefficient is scale * w(r) for its own radius: the number density's weights when the
+  // radii agree (3D by default), bit for bit. A pair then takes part where its weight is positive (r < re), which
+  // the rows' count and fill below read from the weights instead of each neighbour's position.
+  const double* lap_w =
+      lap_ppe_.kind == LaplacianCoeff::Kind::KoshizukaOka1996 ? pair_weights(lap_ppe_.re) : nullptr;
+  auto in_reach = [&](auto k, std::uint32_t j, const Vec& xi) {
+    return lap_w ? lap_w[k] > 0.0 : (x[j] - xi).squaredNorm() < re2;
+  };
   std::vector<int> count(m + 1, 0);
   parallel_over(m, [&](std::size_t r) {
     const auto i = row_particle_[r];
@@ -356,7 +364,7 @@ void MpsSolver<D>::assemble_ppe(double dt) {
     int c = 1;
     for (auto k = noff[i]; k < noff[i + 1]; ++k) {
       const auto j = nidx[k];
-      c += unk[j] >= 0 && (x[j] - xi).squaredNorm() < re2;
+      c += unk[j] >= 0 && in_reach(k, j, xi);
     }
     count[r + 1] = c;
   }, 256);
@@ -374,10 +382,6 @@ void MpsSolver<D>::assemble_ppe(double dt) {
   x_.resize(static_cast<Eigen::Index>(m));
   const double alpha = s_.compressibility / (dt * dt);
   const bool mixed = s_.source == SolverSettings::Source::TanakaMasunaga2010;
-  // The standard Laplacian's coefficient is scale * w(r) for its own radius: the number density's weights when the
-  // radii agree (3D by default), bit for bit.
-  const double* lap_w =
-      lap_ppe_.kind == LaplacianCoeff::Kind::KoshizukaOka1996 ? pair_weights(lap_ppe_.re) : nullptr;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 256), [&](const auto& range) {
     for (std::size_t r = range.begin(); r != range.end(); ++r) {
       const auto i = row_particle_[r];
@@ -386,29 +390,30 @@ void MpsSolver<D>::assemble_ppe(double dt) {
       double diag = alpha * scale;
       int* ip = inner + count[r];
       double* vp = values + count[r];
+      const int row = static_cast<int>(r);
       int len = 0, below = 0;  // below: columns left of the diagonal
+      int spare_i;             // where an entry without a column goes (no branch on the neighbour's kind)
+      double spare_v;
       for (auto k = noff[i]; k < noff[i + 1]; ++k) {
         const auto j = nidx[k];
-        if (type[j] == ParticleType::DummyWall) continue;
-        const double r2 = (x[j] - xi).squaredNorm();
-        if (r2 >= re2) continue;
-        const double lap = lap_w ? lap_ppe_.scale * lap_w[k] : lap_ppe_(std::sqrt(r2));
+        if (type[j] == ParticleType::DummyWall || !in_reach(k, j, xi)) continue;
+        const double lap = lap_w ? lap_ppe_.scale * lap_w[k] : lap_ppe_(std::sqrt((x[j] - xi).squaredNorm()));
         const double c = lap / (uniform_rho ? rho_ref : pair_rho(i, j));
         diag += c;
-        // Written whether or not j has a row, kept by advancing (no branch on the neighbour's kind): a slot past
-        // the row's kept entries is at most the diagonal's, written below.
-        ip[len] = unk[j];
-        vp[len] = -c;
-        below += unk[j] >= 0 && unk[j] < static_cast<int>(r);
-        len += unk[j] >= 0;
+        // The columns ascend (rows and lists in cell order), so the diagonal's slot is the number of columns left
+        // of it: those right of it go one slot further, and nothing moves afterwards.
+        const int u = unk[j];
+        const bool kept = u >= 0;
+        const int slot = len + (u > row);
+        *(kept ? ip + slot : &spare_i) = u;
+        *(kept ? vp + slot : &spare_v) = -c;
+        below += kept && u < row;
+        len += kept;
       }
-      // The columns ascend already (rows and lists in cell order); the diagonal goes in its place among them.
-      std::move_backward(ip + below, ip + len, ip + len + 1);
-      std::move_backward(vp + below, vp + len, vp + len + 1);
-      ip[below] = static_cast<int>(r);
+      ip[below] = row;
       vp[below] = diag;
       ++len;
-      assert(std::is_sorted(ip, ip + len));
+      assert(len == count[r + 1] - count[r] && std::is_sorted(ip, ip + len));
       const double dn = (p_.n[i] - cn_.n0) / cn_.n0;
       double src;
       if (mixed) {
