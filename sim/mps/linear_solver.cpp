@@ -40,8 +40,10 @@ namespace mpsfx::mps {
 
 // A's product with a vector, row-parallel (TBB): Eigen's own sparse product is serial unless Eigen is built with
 // OpenMP, whose barriers cost more than the product on shared cores (docs/performance.md). A is symmetric with both
-// triangles stored, so its compressed columns are also its rows; each row is summed in stored order by one thread,
-// so the product does not depend on the thread count.
+// triangles stored, so its compressed columns are also its rows; each row is summed by one thread in a fixed order,
+// so the product does not depend on the thread count. Four partial sums per row (entries q mod 4), added as
+// (s0 + s1) + (s2 + s3): one running sum made each entry wait for the previous addition (a PPE row holds ~30
+// entries), which bound the product by the adder's latency.
 class ParallelSpmv : public Eigen::EigenBase<ParallelSpmv> {
 public:
   using Scalar = double;
@@ -64,9 +66,19 @@ public:
     const double* val = A_->valuePtr();
     tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, A_->rows(), 512), [&](const auto& r) {
       for (Eigen::Index i = r.begin(); i != r.end(); ++i) {
-        double s = 0.0;
-        for (int q = outer[i]; q < outer[i + 1]; ++q) s += val[q] * x.coeff(inner[q]);
-        dst.coeffRef(i) += alpha * s;
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+        int q = outer[i];
+        const int end = outer[i + 1];
+        for (; q + 4 <= end; q += 4) {
+          s0 += val[q] * x.coeff(inner[q]);
+          s1 += val[q + 1] * x.coeff(inner[q + 1]);
+          s2 += val[q + 2] * x.coeff(inner[q + 2]);
+          s3 += val[q + 3] * x.coeff(inner[q + 3]);
+        }
+        if (q < end) s0 += val[q] * x.coeff(inner[q]);
+        if (q + 1 < end) s1 += val[q + 1] * x.coeff(inner[q + 1]);
+        if (q + 2 < end) s2 += val[q + 2] * x.coeff(inner[q + 2]);
+        dst.coeffRef(i) += alpha * ((s0 + s1) + (s2 + s3));
       }
     });
   }
