@@ -76,25 +76,27 @@ T laplacian(std::size_t i, const std::vector<VecD<D>>& x, const std::vector<T>& 
 
 // Gradient with the neighbourhood minimum subtracted (Koshizuka & Oka 1996): only repulsive pair forces.
 // pair_w: the weights w(r_ij) of nl's entries at these positions for this re, when the caller has them (the
-// solver keeps those of its number density); nullptr computes them. Same result either way.
+// solver keeps those of its number density); nullptr computes them. Same result either way. One pass over the list:
+// sum_j (phi_j - phi_min) e_j = sum_j phi_j e_j - phi_min sum_j e_j with e_j = w r_ij / r^2, over the pairs with
+// w > 0 (those inside re), the minimum taken over the same pairs and phi_i.
 template <int D, class Use>
 VecD<D> gradient_min(std::size_t i, const std::vector<VecD<D>>& x, const std::vector<double>& phi,
                      const NeighborList& nl, double re, double n0, Use use, const double* pair_w = nullptr) {
   double pmin = phi[i];
-  for (auto k = nl.begin(i); k < nl.end(i); ++k) {
-    const auto j = nl.index[k];
-    if (use(j) && (x[j] - x[i]).squaredNorm() < re * re) pmin = std::min(pmin, phi[j]);
-  }
-  VecD<D> g = VecD<D>::Zero();
+  VecD<D> a = VecD<D>::Zero(), b = VecD<D>::Zero();
   for (auto k = nl.begin(i); k < nl.end(i); ++k) {
     const auto j = nl.index[k];
     if (!use(j)) continue;
     const VecD<D> d = x[j] - x[i];
     const double r2 = d.squaredNorm();
     const double w = pair_w ? pair_w[k] : weight(std::sqrt(r2), re);
-    if (w > 0.0) g += ((phi[j] - pmin) * w / r2) * d;
+    if (!(w > 0.0)) continue;
+    const VecD<D> e = (w / r2) * d;
+    pmin = std::min(pmin, phi[j]);
+    a += phi[j] * e;
+    b += e;
   }
-  return (double(D) / n0) * g;
+  return (double(D) / n0) * (a - pmin * b);
 }
 
 template <int D, class Use>
