@@ -3,7 +3,9 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -26,170 +28,182 @@ double relative_residual(const SparseMatrix& A, const Eigen::VectorXd& b, const 
   return nb > 0 ? (A * x - b).norm() / nb : (A * x).norm();
 }
 
-}  // namespace
+// The CG's vector operations on TBB's threads in fixed blocks of rows: each block's partial sum (Eigen's own
+// vectorised sum over the block) is kept and the blocks are added in order, so every dot product, and with it every
+// iterate, is the same on any thread count.
+constexpr Eigen::Index kBlock = 1024;
 
-class ParallelSpmv;
-}  // namespace mpsfx::mps
+template <class F>
+void for_blocks(Eigen::Index n, F&& f) {
+  const Eigen::Index nb = (n + kBlock - 1) / kBlock;
+  tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, nb, 1), [&](const auto& r) {
+    for (Eigen::Index b = r.begin(); b != r.end(); ++b) f(b * kBlock, std::min(n, (b + 1) * kBlock) - b * kBlock);
+  });
+}
 
-namespace Eigen::internal {
-template <>
-struct traits<mpsfx::mps::ParallelSpmv> : public traits<mpsfx::mps::SparseMatrix> {};
-}  // namespace Eigen::internal
+// sum over the blocks of f(begin, length), in block order.
+template <class F>
+double sum_blocks(Eigen::Index n, F&& f) {
+  const std::size_t nb = static_cast<std::size_t>((n + kBlock - 1) / kBlock);
+  std::array<double, 512> local;  // up to 512k unknowns without an allocation
+  std::vector<double> heap(nb > local.size() ? nb : 0);
+  double* part = nb > local.size() ? heap.data() : local.data();
+  for_blocks(n, [&](Eigen::Index b0, Eigen::Index len) { part[b0 / kBlock] = f(b0, len); });
+  double s = 0.0;
+  for (std::size_t b = 0; b < nb; ++b) s += part[b];
+  return s;
+}
 
-namespace mpsfx::mps {
+double dot(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return sum_blocks(a.size(), [&](Eigen::Index b0, Eigen::Index len) { return a.segment(b0, len).dot(b.segment(b0, len)); });
+}
 
-// A's product with a vector, row-parallel (TBB): Eigen's own sparse product is serial unless Eigen is built with
-// OpenMP, whose barriers cost more than the product on shared cores (docs/performance.md). A is symmetric with both
-// triangles stored, so its compressed columns are also its rows; each row is summed by one thread in a fixed order,
-// so the product does not depend on the thread count. Four partial sums per row (entries q mod 4), added as
-// (s0 + s1) + (s2 + s3): one running sum made each entry wait for the previous addition (a PPE row holds ~30
-// entries), which bound the product by the adder's latency.
-class ParallelSpmv : public Eigen::EigenBase<ParallelSpmv> {
-public:
-  using Scalar = double;
-  using RealScalar = double;
-  using StorageIndex = int;
-  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic, IsRowMajor = false };
-  explicit ParallelSpmv(const SparseMatrix& A) : A_(&A) {}
-  Eigen::Index rows() const { return A_->rows(); }
-  Eigen::Index cols() const { return A_->cols(); }
-  const SparseMatrix& matrix() const { return *A_; }
-  template <class Rhs>
-  Eigen::Product<ParallelSpmv, Rhs, Eigen::AliasFreeProduct> operator*(const Eigen::MatrixBase<Rhs>& x) const {
-    return Eigen::Product<ParallelSpmv, Rhs, Eigen::AliasFreeProduct>(*this, x.derived());
+// q = A p for the rows b0 .. b0+len-1. A is symmetric with both triangles stored, so its compressed columns are also
+// its rows. Four partial sums per row (entries q mod 4), added as (s0 + s1) + (s2 + s3): one running sum made each
+// entry wait for the previous addition (a PPE row holds ~30 entries).
+void product_rows(const SparseMatrix& A, const Eigen::VectorXd& p, Eigen::VectorXd& q, Eigen::Index b0,
+                  Eigen::Index len) {
+  const int* outer = A.outerIndexPtr();
+  const int* inner = A.innerIndexPtr();
+  const double* val = A.valuePtr();
+  for (Eigen::Index i = b0; i < b0 + len; ++i) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int k = outer[i];
+    const int end = outer[i + 1];
+    for (; k + 4 <= end; k += 4) {
+      s0 += val[k] * p[inner[k]];
+      s1 += val[k + 1] * p[inner[k + 1]];
+      s2 += val[k + 2] * p[inner[k + 2]];
+      s3 += val[k + 3] * p[inner[k + 3]];
+    }
+    if (k < end) s0 += val[k] * p[inner[k]];
+    if (k + 1 < end) s1 += val[k + 1] * p[inner[k + 1]];
+    if (k + 2 < end) s2 += val[k + 2] * p[inner[k + 2]];
+    q[i] = (s0 + s1) + (s2 + s3);
   }
-  // dst += alpha A x
-  template <class Dest, class Rhs>
-  void add_product(Dest& dst, const Rhs& x, double alpha) const {
-    const int* outer = A_->outerIndexPtr();
-    const int* inner = A_->innerIndexPtr();
-    const double* val = A_->valuePtr();
-    tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, A_->rows(), 512), [&](const auto& r) {
-      for (Eigen::Index i = r.begin(); i != r.end(); ++i) {
-        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-        int q = outer[i];
-        const int end = outer[i + 1];
-        for (; q + 4 <= end; q += 4) {
-          s0 += val[q] * x.coeff(inner[q]);
-          s1 += val[q + 1] * x.coeff(inner[q + 1]);
-          s2 += val[q + 2] * x.coeff(inner[q + 2]);
-          s3 += val[q + 3] * x.coeff(inner[q + 3]);
-        }
-        if (q < end) s0 += val[q] * x.coeff(inner[q]);
-        if (q + 1 < end) s1 += val[q + 1] * x.coeff(inner[q + 1]);
-        if (q + 2 < end) s2 += val[q + 2] * x.coeff(inner[q + 2]);
-        dst.coeffRef(i) += alpha * ((s0 + s1) + (s2 + s3));
-      }
-    });
-  }
+}
 
-private:
-  const SparseMatrix* A_;
-};
-
-}  // namespace mpsfx::mps
-
-namespace Eigen::internal {
-template <class Rhs>
-struct generic_product_impl<mpsfx::mps::ParallelSpmv, Rhs, SparseShape, DenseShape, GemvProduct>
-    : generic_product_impl_base<mpsfx::mps::ParallelSpmv, Rhs, generic_product_impl<mpsfx::mps::ParallelSpmv, Rhs>> {
-  template <class Dest>
-  static void scaleAndAddTo(Dest& dst, const mpsfx::mps::ParallelSpmv& lhs, const Rhs& rhs, const double& alpha) {
-    lhs.add_product(dst, rhs, alpha);
-  }
-};
-}  // namespace Eigen::internal
-
-namespace mpsfx::mps {
-namespace {
-
-// Eigen's preconditioners read the matrix itself; these take it out of the product wrapper. Jacobi has its own
-// class: Eigen's DiagonalPreconditioner behind MatrixPreconditioner gives the same iterates but made the 8k solve
-// 5.3 ms instead of 4.1 ms (BM_PpeSolve/cg_jacobi_8k, 23 iterations, 2026-12-17).
 // D^-1 of A's diagonal, 1 where a diagonal entry is 0.
 Eigen::VectorXd inverse_diagonal(const SparseMatrix& A) {
   const Eigen::VectorXd d = A.diagonal();
   return (d.array() != 0.0).select(d.cwiseInverse(), 1.0);
 }
 
+// Preconditioners: compute(A) for each system, then apply(r, z): z = M^-1 r, returning r . z (block sums as above).
 class JacobiPreconditioner {
 public:
-  using StorageIndex = int;
-  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
-  JacobiPreconditioner() = default;
-  template <class M> explicit JacobiPreconditioner(const M& m) { compute(m); }
-  JacobiPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
-  JacobiPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
-  JacobiPreconditioner& compute(const ParallelSpmv& m) {
-    inv_ = inverse_diagonal(m.matrix());
-    return *this;
+  bool compute(const SparseMatrix& A) {
+    inv_ = inverse_diagonal(A);
+    return true;
   }
-  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const { return inv_.cwiseProduct(b); }
-  Eigen::ComputationInfo info() const { return Eigen::Success; }
-  Eigen::Index rows() const { return inv_.size(); }
-  Eigen::Index cols() const { return inv_.size(); }
+  double apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    return sum_blocks(r.size(), [&](Eigen::Index b0, Eigen::Index len) {
+      z.segment(b0, len) = inv_.segment(b0, len).cwiseProduct(r.segment(b0, len));
+      return r.segment(b0, len).dot(z.segment(b0, len));
+    });
+  }
 
 private:
   Eigen::VectorXd inv_;
 };
 
-template <class Inner>
-class MatrixPreconditioner {
+// Ordering: the particles are already sorted by cell, which is a good bandwidth-reducing order, so the
+// incomplete factorisation keeps it (NaturalOrdering) instead of paying for AMD every step. Its triangular solves
+// are serial (Eigen's).
+class IcPreconditioner {
 public:
-  using StorageIndex = int;
-  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
-  MatrixPreconditioner() = default;
-  MatrixPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
-  MatrixPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
-  MatrixPreconditioner& compute(const ParallelSpmv& m) {
-    inner_.compute(m.matrix());
-    return *this;
+  bool compute(const SparseMatrix& A) {
+    ic_.compute(A);
+    return ic_.info() == Eigen::Success;
   }
-  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const { return inner_.solve(b); }
-  Eigen::ComputationInfo info() const { return inner_.info(); }
-  Eigen::Index rows() const { return inner_.rows(); }
-  Eigen::Index cols() const { return inner_.cols(); }
+  double apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    z = ic_.solve(r);
+    return dot(r, z);
+  }
 
 private:
-  Inner inner_;
+  Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>> ic_;
 };
 
-// Eigen's CG over the full symmetric matrix (its product row-parallel) with the preconditioner P.
+// Preconditioned conjugate gradients: the algorithm, the stopping rule (|r|^2 < max(tol^2 |b|^2, the smallest
+// normal double)) and the iteration count of Eigen's ConjugateGradient, with the product, the dot products and the
+// vector updates on TBB's threads (Eigen runs all but a product serially; at 64k unknowns those serial passes were
+// a tenth of the dam break's step, the second core waiting). Warm-started from x. Same iterates on any thread count.
 template <class Preconditioner>
-class EigenCg final : public LinearSolver {
+class ParallelCg final : public LinearSolver {
 public:
-  EigenCg(std::string name, double tol, int maxit) : name_(std::move(name)) {
-    cg_.setTolerance(tol);
-    cg_.setMaxIterations(maxit);
-  }
+  ParallelCg(std::string name, double tol, int maxit) : name_(std::move(name)), tol_(tol), maxit_(maxit) {}
   SolveStats solve(const SparseMatrix& A, const Eigen::VectorXd& b, Eigen::VectorXd& x) override {
     SolveStats s;
-    if (A.rows() == 0) return s;
+    const Eigen::Index n = A.rows();
+    if (n == 0) return s;
     auto t0 = Clock::now();
-    const ParallelSpmv op(A);
-    cg_.compute(op);
+    const bool ok = pre_.compute(A);
     s.factor_seconds = seconds_since(t0);
-    if (cg_.info() != Eigen::Success) {
+    if (!ok) {
       s.converged = false;
       s.residual = relative_residual(A, b, x);
       return s;
     }
     t0 = Clock::now();
-    x = cg_.solveWithGuess(b, x);
+    r_.resize(n);
+    q_.resize(n);
+    z_.resize(n);
+    p_.resize(n);
+    const double b2 = dot(b, b);
+    if (b2 == 0.0) {
+      x.setZero();
+      s.solve_seconds = seconds_since(t0);
+      return s;
+    }
+    const double threshold = std::max(tol_ * tol_ * b2, std::numeric_limits<double>::min());
+    double r2 = sum_blocks(n, [&](Eigen::Index b0, Eigen::Index len) {
+      product_rows(A, x, q_, b0, len);
+      r_.segment(b0, len) = b.segment(b0, len) - q_.segment(b0, len);
+      return r_.segment(b0, len).squaredNorm();
+    });
+    int it = 0;
+    if (r2 >= threshold) {
+      double rz = pre_.apply(r_, p_);
+      const int maxit = maxit_ > 0 ? maxit_ : static_cast<int>(2 * n);
+      while (it < maxit) {
+        const double pq = sum_blocks(n, [&](Eigen::Index b0, Eigen::Index len) {
+          product_rows(A, p_, q_, b0, len);
+          return p_.segment(b0, len).dot(q_.segment(b0, len));
+        });
+        const double alpha = rz / pq;
+        r2 = sum_blocks(n, [&](Eigen::Index b0, Eigen::Index len) {
+          x.segment(b0, len) += alpha * p_.segment(b0, len);
+          r_.segment(b0, len) -= alpha * q_.segment(b0, len);
+          return r_.segment(b0, len).squaredNorm();
+        });
+        if (r2 < threshold) break;
+        const double rz_old = rz;
+        rz = pre_.apply(r_, z_);
+        const double beta = rz / rz_old;
+        for_blocks(n, [&](Eigen::Index b0, Eigen::Index len) {
+          p_.segment(b0, len) = z_.segment(b0, len) + beta * p_.segment(b0, len);
+        });
+        ++it;
+      }
+    }
     s.solve_seconds = seconds_since(t0);
-    s.iterations = static_cast<int>(cg_.iterations());
-    s.residual = cg_.error();
-    s.converged = cg_.info() == Eigen::Success && x.allFinite();
+    s.iterations = it;
+    s.residual = std::sqrt(r2 / b2);
+    s.converged = s.residual <= tol_ && x.allFinite();
     return s;
   }
   std::string name() const override { return name_; }
   void set_row_keys(const std::uint32_t* keys, std::size_t n) override {
-    if constexpr (requires(Preconditioner& p) { p.set_row_keys(keys, n); }) cg_.preconditioner().set_row_keys(keys, n);
+    if constexpr (requires(Preconditioner& p) { p.set_row_keys(keys, n); }) pre_.set_row_keys(keys, n);
   }
 
 private:
   std::string name_;
-  Eigen::ConjugateGradient<ParallelSpmv, Eigen::Lower | Eigen::Upper, Preconditioner> cg_;
+  double tol_;
+  int maxit_;
+  Preconditioner pre_;
+  Eigen::VectorXd r_, q_, z_, p_;
 };
 
 // CHOLMOD 3.0 (SuiteSparse 5.12, Debian 12) opens OpenMP teams with a fixed num_threads clause inside its
@@ -251,15 +265,9 @@ private:
 // reused in between (a fixed SPD preconditioner for each solve, so CG stays exact; only its quality ages).
 class AggregationPreconditioner {
 public:
-  using StorageIndex = int;
-  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
-  AggregationPreconditioner() = default;
-  AggregationPreconditioner& analyzePattern(const ParallelSpmv&) { return *this; }
-  AggregationPreconditioner& factorize(const ParallelSpmv& m) { return compute(m); }
   // Row keys (the particles' ids) of the next systems; empty: none.
   void set_row_keys(const std::uint32_t* keys, std::size_t n) { keys_.assign(keys, keys + n); }
-  AggregationPreconditioner& compute(const ParallelSpmv& m) {
-    const SparseMatrix& A = m.matrix();
+  bool compute(const SparseMatrix& A) {
     inv_ = inverse_diagonal(A);
     const bool keyed = keys_.size() == std::size_t(A.rows());
     if (keyed && age_ > 0 && age_ < kRefresh) {
@@ -271,8 +279,9 @@ public:
       agg_.resize(keys_.size());
       for (std::size_t r = 0; r < keys_.size(); ++r) agg_[r] = keys_[r] < label_.size() ? label_[keys_[r]] : -1;
       join_strongest_neighbour(A, agg_);
+      members_of(agg_, nc_, start_, members_);
       ++age_;
-      return *this;
+      return ok_;
     }
     nc_ = aggregate(A, agg_);
     Ac_ = coarse_matrix(A, agg_, nc_);
@@ -283,24 +292,40 @@ public:
       for (std::size_t r = 0; r < keys_.size(); ++r) label_[keys_[r]] = agg_[r];
       age_ = 1;
     }
-    return *this;
+    members_of(agg_, nc_, start_, members_);
+    return ok_;
   }
-  template <class Rhs> Eigen::VectorXd solve(const Rhs& b) const {
-    rc_.setZero(nc_);
-    const int* agg = agg_.data();
-    for (Eigen::Index i = 0; i < b.size(); ++i)
-      if (agg[i] >= 0) rc_[agg[i]] += b.coeff(i);
+  // z = D^-1 r + P Ac^-1 P^T r; returns r . z. P^T r sums each aggregate's rows in row order (one aggregate per
+  // task), so it does not depend on the thread count.
+  double apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    rc_.resize(nc_);
+    tbb::parallel_for(tbb::blocked_range<int>(0, nc_, 64), [&](const auto& range) {
+      for (int c = range.begin(); c != range.end(); ++c) {
+        double sum = 0.0;
+        for (int k = start_[c]; k < start_[c + 1]; ++k) sum += r[members_[k]];
+        rc_[c] = sum;
+      }
+    });
     ec_ = coarse_.solve(rc_);
-    Eigen::VectorXd z(b.size());
-    for (Eigen::Index i = 0; i < b.size(); ++i) z[i] = inv_[i] * b.coeff(i) + (agg[i] >= 0 ? ec_[agg[i]] : 0.0);
-    return z;
+    const int* agg = agg_.data();
+    return sum_blocks(r.size(), [&](Eigen::Index b0, Eigen::Index len) {
+      for (Eigen::Index i = b0; i < b0 + len; ++i) z[i] = inv_[i] * r[i] + (agg[i] >= 0 ? ec_[agg[i]] : 0.0);
+      return r.segment(b0, len).dot(z.segment(b0, len));
+    });
   }
-  Eigen::ComputationInfo info() const { return ok_ ? Eigen::Success : Eigen::NumericalIssue; }
-  Eigen::Index rows() const { return inv_.size(); }
-  Eigen::Index cols() const { return inv_.size(); }
-  Eigen::Index coarse_size() const { return nc_; }
 
 private:
+  // The rows of each aggregate in ascending order: members[start[c] .. start[c+1]) (rows without one left out).
+  static void members_of(const std::vector<int>& agg, int nc, std::vector<int>& start, std::vector<int>& members) {
+    start.assign(static_cast<std::size_t>(nc) + 1, 0);
+    for (const int a : agg)
+      if (a >= 0) ++start[a + 1];
+    for (int c = 0; c < nc; ++c) start[c + 1] += start[c];
+    members.resize(static_cast<std::size_t>(start[nc]));
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int i = 0; i < static_cast<int>(agg.size()); ++i)
+      if (agg[i] >= 0) members[fill[agg[i]]++] = i;
+  }
   // Every row without an aggregate (agg < 0) joins the aggregate of its strongest neighbour that had one before
   // this pass (so joins do not chain); rows with no such neighbour stay at -1.
   static void join_strongest_neighbour(const SparseMatrix& A, std::vector<int>& agg) {
@@ -309,14 +334,16 @@ private:
     const int* inner = A.innerIndexPtr();
     const double* val = A.valuePtr();
     const std::vector<int> before(agg);
-    for (int i = 0; i < n; ++i) {
-      if (before[i] >= 0) continue;
-      double best = 0.0;
-      for (int q = outer[i]; q < outer[i + 1]; ++q) {
-        const int j = inner[q];
-        if (j != i && before[j] >= 0 && std::abs(val[q]) > best) { best = std::abs(val[q]); agg[i] = before[j]; }
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 1024), [&](const auto& range) {  // rows are independent
+      for (int i = range.begin(); i != range.end(); ++i) {
+        if (before[i] >= 0) continue;
+        double best = 0.0;
+        for (int q = outer[i]; q < outer[i + 1]; ++q) {
+          const int j = inner[q];
+          if (j != i && before[j] >= 0 && std::abs(val[q]) > best) { best = std::abs(val[q]); agg[i] = before[j]; }
+        }
       }
-    }
+    });
   }
   static int aggregate(const SparseMatrix& A, std::vector<int>& agg) {
     const int n = static_cast<int>(A.rows());
@@ -345,17 +372,11 @@ private:
   // Ac = P^T A P: row I sums the rows of its members (in row order), each entry into column agg(j). Rows of Ac
   // are independent, so they are built in parallel; each is summed in the same order on any thread count.
   static SparseMatrix coarse_matrix(const SparseMatrix& A, const std::vector<int>& agg, int nc) {
-    const int n = static_cast<int>(A.rows());
     const int* outer = A.outerIndexPtr();
     const int* inner = A.innerIndexPtr();
     const double* val = A.valuePtr();
-    std::vector<int> start(nc + 1, 0), members(n);
-    for (int i = 0; i < n; ++i) ++start[agg[i] + 1];
-    for (int c = 0; c < nc; ++c) start[c + 1] += start[c];
-    {
-      std::vector<int> fill(start.begin(), start.end() - 1);
-      for (int i = 0; i < n; ++i) members[fill[agg[i]]++] = i;
-    }
+    std::vector<int> start, members;
+    members_of(agg, nc, start, members);
     std::vector<std::vector<std::pair<int, double>>> rows(nc);
     tbb::enumerable_thread_specific<std::vector<int>> slots([nc] { return std::vector<int>(nc, -1); });
     tbb::parallel_for(tbb::blocked_range<int>(0, nc, 16), [&](const auto& range) {
@@ -392,6 +413,7 @@ private:
   Eigen::VectorXd inv_;
   std::vector<int> agg_;
   int nc_ = 0;
+  std::vector<int> start_, members_;  // members_of(agg_)
   SparseMatrix Ac_;
   mutable Eigen::VectorXd rc_, ec_;
   // Keyed systems (a time series of PPEs on moving particles) rebuild the coarse level every kRefresh solves and
@@ -407,11 +429,6 @@ private:
   CholmodFactor<Eigen::CholmodSimplicialLLT<SparseMatrix, Eigen::Lower>> coarse_;
   bool ok_ = true;
 };
-
-// Ordering: the particles are already sorted by cell, which is a good bandwidth-reducing order, so the
-// incomplete factorisation keeps it (NaturalOrdering) instead of paying for AMD every step.
-using IcPreconditioner =
-    MatrixPreconditioner<Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>;
 
 class Cholmod final : public LinearSolver {
 public:
@@ -444,9 +461,9 @@ private:
 }  // namespace
 
 std::unique_ptr<LinearSolver> make_linear_solver(const std::string& name, double tol, int maxit) {
-  if (name == "iccg") return std::make_unique<EigenCg<IcPreconditioner>>(name, tol, maxit);
-  if (name == "cg_jacobi") return std::make_unique<EigenCg<JacobiPreconditioner>>(name, tol, maxit);
-  if (name == "cg_aggregation") return std::make_unique<EigenCg<AggregationPreconditioner>>(name, tol, maxit);
+  if (name == "iccg") return std::make_unique<ParallelCg<IcPreconditioner>>(name, tol, maxit);
+  if (name == "cg_jacobi") return std::make_unique<ParallelCg<JacobiPreconditioner>>(name, tol, maxit);
+  if (name == "cg_aggregation") return std::make_unique<ParallelCg<AggregationPreconditioner>>(name, tol, maxit);
   if (name == "cholmod") return std::make_unique<Cholmod>();
   throw std::invalid_argument("unknown linear solver: " + name);
 }

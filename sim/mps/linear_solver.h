@@ -33,7 +33,7 @@ public:
   virtual void set_row_keys(const std::uint32_t* keys, std::size_t n) {}
 };
 
-// "iccg": Eigen CG + IncompleteCholesky; "cg_jacobi": Eigen CG + diagonal; "cg_aggregation": Eigen CG + a two-level
+// "iccg": CG + Eigen IncompleteCholesky; "cg_jacobi": CG + diagonal; "cg_aggregation": CG + a two-level
 // preconditioner (diagonal + a coarse solve on plain aggregates); "cholmod": CHOLMOD supernodal LLT.
 std::unique_ptr<LinearSolver> make_linear_solver(const std::string& name, double tolerance, int max_iterations);
 

@@ -112,6 +112,26 @@ TEST(LinearSolver, AggregationIsBitIdenticalForOneAndTwoThreads) {
   for (Eigen::Index i = 0; i < s.b.size(); ++i) ASSERT_EQ(one.x[i], two.x[i]) << i;
 }
 
+// The CG's dot products are summed in fixed blocks of rows joined in order: every iterate is the same on any thread
+// count, whatever the preconditioner.
+TEST(LinearSolver, CgIsBitIdenticalForOneAndTwoThreads) {
+  const System s = lattice_system(24);
+  for (const char* name : {"cg_jacobi", "iccg"}) {
+    Solved one, two;
+    {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+      one = solve(name, s, 1e-6);
+    }
+    {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+      two = solve(name, s, 1e-6);
+    }
+    ASSERT_GT(one.stats.iterations, 10) << name;
+    ASSERT_EQ(one.stats.iterations, two.stats.iterations) << name;
+    for (Eigen::Index i = 0; i < s.b.size(); ++i) ASSERT_EQ(one.x[i], two.x[i]) << name << " " << i;
+  }
+}
+
 // Keyed systems (a PPE every step, its rows the particles' ids) reuse the coarse level between rebuilds, finding
 // the aggregates through the keys: the same system with its rows shuffled converges as fast as the original, and
 // rows whose key the coarse level has never seen (particles new to the system) join a neighbour's aggregate.
