@@ -10,8 +10,9 @@
 // (tests_neighbor_scalar).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(MPSFX_SCALAR_NEIGHBOR_SEARCH)
 #define MPSFX_NEIGHBOR_AVX2 1
-#include <atomic>
 #include <immintrin.h>
+
+#include "sim/mps/simd.h"
 #endif
 
 namespace mpsfx::mps {
@@ -19,12 +20,7 @@ namespace mpsfx::mps {
 #if defined(MPSFX_NEIGHBOR_AVX2)
 namespace {
 
-std::atomic<bool> g_avx2_allowed{true};
-
-bool use_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
-  return has && g_avx2_allowed.load(std::memory_order_relaxed);
-}
+bool use_avx2() { return avx2_kernels_active(); }
 
 // kCompress[m]: the lanes set in the 8-bit mask m, in ascending order, then zeros: a permutation that moves a
 // group's kept candidates to its front.
@@ -81,11 +77,6 @@ __attribute__((target("avx2,popcnt"))) std::uint32_t* scan_run_avx2(
 
 }  // namespace
 
-void allow_avx2_neighbor_search(bool allowed) { g_avx2_allowed.store(allowed, std::memory_order_relaxed); }
-bool avx2_neighbor_search_active() { return use_avx2(); }
-#else
-void allow_avx2_neighbor_search(bool) {}
-bool avx2_neighbor_search_active() { return false; }
 #endif
 
 template <int D>

@@ -39,6 +39,8 @@ public:
 
   // Neighbours within `radius` (<= cell size) of every particle with need[i] != 0 (empty rows elsewhere).
   // x must be the positions the grid was built from: candidates are read from the grid's cell-ordered copy.
+  // Candidates are tested eight at a time where the CPU has AVX2 (sim/mps/simd.h), else by a portable loop: the
+  // same lists in the same order.
   void find_neighbors(const std::vector<Vec>& x, const std::vector<char>& need, double radius,
                       NeighborList& out) const;
 
@@ -73,11 +75,6 @@ private:
   // find_neighbors' per-block output buffers, kept between calls (one search at a time per grid).
   mutable std::vector<std::vector<std::uint32_t>> buf_;
 };
-
-// The search tests candidates eight at a time (AVX2) where the CPU has it, else by a portable loop; the lists are
-// the same, in the same order. Tests switch AVX2 off to check the portable loop on machines that have it.
-void allow_avx2_neighbor_search(bool allowed);
-bool avx2_neighbor_search_active();
 
 // Reference: O(N^2) search, for tests.
 template <int D>

@@ -5,7 +5,9 @@
 
 #include "sim/mps/kernel.h"
 #include "sim/mps/neighbor_grid.h"
+#include "sim/mps/simd.h"
 #include "sim/mps/operators.h"
+#include "sim/mps/pair_weights.h"
 #include "neighbor_checks.h"
 
 using namespace mpsfx::mps;
@@ -90,19 +92,19 @@ TEST(NeighborGrid, PairsWithinFloatRoundingOfTheRadiusAreDecidedInDouble) { mpsf
 // Where the CPU has AVX2 the search tests eight candidates at a time; the portable loop must still give the brute
 // force's lists (CPUs without AVX2 run it), and both must give the same lists in the same order (the pair passes
 // sum in list order, so results would otherwise depend on the machine).
-struct PortableSearch {
-  PortableSearch() { mpsfx::mps::allow_avx2_neighbor_search(false); }
-  ~PortableSearch() { mpsfx::mps::allow_avx2_neighbor_search(true); }
+struct PortableKernels {
+  PortableKernels() { mpsfx::mps::allow_avx2_kernels(false); }
+  ~PortableKernels() { mpsfx::mps::allow_avx2_kernels(true); }
 };
 TEST(NeighborGrid, PortableLoopEqualsBruteForce) {
-  PortableSearch portable;
-  EXPECT_FALSE(mpsfx::mps::avx2_neighbor_search_active());
+  PortableKernels portable;
+  EXPECT_FALSE(mpsfx::mps::avx2_kernels_active());
   mpsfx::test::check_neighbors<2>(1);
   mpsfx::test::check_neighbors<3>(2);
   mpsfx::test::check_pairs_at_the_radius();
 }
 TEST(NeighborGrid, Avx2AndPortableListsAreIdentical) {
-  if (!mpsfx::mps::avx2_neighbor_search_active()) GTEST_SKIP() << "no AVX2 on this CPU: only the portable loop runs";
+  if (!mpsfx::mps::avx2_kernels_active()) GTEST_SKIP() << "no AVX2 on this CPU: only the portable loop runs";
   const auto x = mpsfx::test::random_points<3>(11);
   std::vector<char> need(x.size(), 1);
   NeighborGrid<3> grid;
@@ -110,13 +112,46 @@ TEST(NeighborGrid, Avx2AndPortableListsAreIdentical) {
   NeighborList eight, portable;
   grid.find_neighbors(x, need, 0.07, eight);
   {
-    PortableSearch off;
+    PortableKernels off;
     grid.find_neighbors(x, need, 0.07, portable);
   }
   EXPECT_GT(eight.index.size(), x.size());
   EXPECT_EQ(eight.offset, portable.offset);
   EXPECT_EQ(eight.index, portable.index);
 }
+
+// The number density's pair weights: four at a time where the CPU has AVX2, else the portable loop; both must be
+// weight(|x_j - x_i|, re) bit for bit (the number density, and the PPE and gradient that reuse its weights, would
+// otherwise depend on the machine).
+template <int D>
+void check_list_weights(std::uint32_t seed) {
+  const auto x = mpsfx::test::random_points<D>(seed);
+  std::vector<char> need(x.size(), 1);
+  const double h = 0.07, re = 0.9 * h;  // some entries beyond re: weight 0
+  NeighborGrid<D> grid;
+  grid.build(x, h);
+  NeighborList nl;
+  grid.find_neighbors(x, need, h, nl);
+  std::vector<double> fast(nl.index.size()), portable(nl.index.size());
+  for (std::size_t i = 0; i < x.size(); ++i) mpsfx::mps::list_weights<D>(i, x, nl, re, fast.data() + nl.begin(i));
+  {
+    PortableKernels off;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      mpsfx::mps::list_weights<D>(i, x, nl, re, portable.data() + nl.begin(i));
+  }
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const double w = mpsfx::mps::weight((x[nl.index[k]] - x[i]).norm(), re);
+      ASSERT_EQ(fast[k], w) << i << " " << k;
+      ASSERT_EQ(portable[k], w) << i << " " << k;
+      inside += w > 0;
+    }
+  EXPECT_GT(inside, x.size());
+  EXPECT_LT(inside, nl.index.size());
+}
+TEST(PairWeights, EqualTheWeightFunctionOnBothPaths2D) { check_list_weights<2>(5); }
+TEST(PairWeights, EqualTheWeightFunctionOnBothPaths3D) { check_list_weights<3>(6); }
 
 template <int D>
 void check_mark_near(std::uint32_t seed) {

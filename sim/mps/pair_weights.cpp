@@ -1,0 +1,64 @@
+#include "sim/mps/pair_weights.h"
+
+#include <cmath>
+#include <cstdint>
+
+#include "sim/mps/kernel.h"
+#include "sim/mps/simd.h"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define MPSFX_PAIR_WEIGHTS_AVX2 1
+#include <immintrin.h>
+#endif
+
+namespace mpsfx::mps {
+namespace {
+
+#if defined(MPSFX_PAIR_WEIGHTS_AVX2)
+// Four entries at a time (returns how many it did): the squared distances in scalar code, summed as
+// (dx^2 + dy^2) + dz^2 like Eigen's squaredNorm, then w = re/r - 1 where 0 < r < re four wide (a NaN distance fails
+// both tests, as in weight()). No FMA: a fused multiply-add would round differently from the portable loop.
+template <int D>
+__attribute__((target("avx2"))) std::size_t weights_avx2(const Eigen::Matrix<double, D, 1>* x,
+                                                          const std::uint32_t* idx, std::size_t count,
+                                                          const double* xi, double re, double* out) {
+  const __m256d vre = _mm256_set1_pd(re), one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+  auto sq = [&](std::size_t q) {
+    const double* a = x[idx[q]].data();
+    const double d0 = a[0] - xi[0], d1 = a[1] - xi[1];
+    double r2 = d0 * d0 + d1 * d1;
+    if constexpr (D == 3) {
+      const double d2 = a[2] - xi[2];
+      r2 = r2 + d2 * d2;
+    }
+    return r2;
+  };
+  std::size_t k = 0;
+  for (; k + 4 <= count; k += 4) {
+    const __m256d r = _mm256_sqrt_pd(_mm256_set_pd(sq(k + 3), sq(k + 2), sq(k + 1), sq(k)));
+    const __m256d inside = _mm256_and_pd(_mm256_cmp_pd(r, zero, _CMP_GT_OQ), _mm256_cmp_pd(r, vre, _CMP_LT_OQ));
+    _mm256_storeu_pd(out + k, _mm256_and_pd(_mm256_sub_pd(_mm256_div_pd(vre, r), one), inside));
+  }
+  return k;
+}
+#endif
+
+}  // namespace
+
+template <int D>
+void list_weights(std::size_t i, const std::vector<Eigen::Matrix<double, D, 1>>& x, const NeighborList& nl,
+                  double re, double* out) {
+  const std::size_t b = nl.begin(i), count = nl.end(i) - b;
+  std::size_t k = 0;
+#if defined(MPSFX_PAIR_WEIGHTS_AVX2)
+  if (count >= 4 && avx2_kernels_active()) k = weights_avx2<D>(x.data(), nl.index.data() + b, count, x[i].data(), re, out);
+#endif
+  for (; k < count; ++k) out[k] = weight((x[nl.index[b + k]] - x[i]).norm(), re);
+}
+
+template void list_weights<2>(std::size_t, const std::vector<Eigen::Matrix<double, 2, 1>>&, const NeighborList&,
+                              double, double*);
+template void list_weights<3>(std::size_t, const std::vector<Eigen::Matrix<double, 3, 1>>&, const NeighborList&,
+                              double, double*);
+
+}  // namespace mpsfx::mps

@@ -1,0 +1,24 @@
+#pragma once
+// The weight w(|x_j - x_i|, re) of every entry j of a particle's neighbour list (kernel.h: re/r - 1 inside re,
+// else 0), for the number density, whose cost was that square root and division per pair: in scalar code it waits
+// on the divider (`perf annotate`: 39 % of its samples on the instruction after the division; 3.3 ns a weight in a
+// micro-benchmark, 0.8 ns four wide). Here the squared distances are formed in scalar code and the square roots and
+// divisions done four at a time with AVX2 where the CPU has it (sim/mps/simd.h; gathering the coordinates with AVX2
+// was slower than loading them). Both paths give weight((x[j] - x[i]).norm(), re) bit for bit: the square root and
+// the division are correctly rounded either way and the squared distance is summed in Eigen's order (tested). The
+// viscous Laplacian does not gain from it (its loop overlaps the division with its other work; measured slower).
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sim/mps/neighbor_grid.h"
+
+namespace mpsfx::mps {
+
+// out[k - nl.begin(i)] = w(|x[nl.index[k]] - x[i]|, re) for each entry k of i's list, in list order.
+template <int D>
+void list_weights(std::size_t i, const std::vector<Eigen::Matrix<double, D, 1>>& x, const NeighborList& nl,
+                  double re, double* out);
+
+}  // namespace mpsfx::mps
