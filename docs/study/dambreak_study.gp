@@ -1,6 +1,6 @@
 set terminal pngcairo size 1400,1300 font ',10' noenhanced
 set output 'dambreak_study.png'
-set multiplot layout 2,1 title "2D dam break, Martin & Moyce n^2 = 2: error vs stepping time (2-core Debian 12 VM (2 x 2.1 GHz), 2026-12-18, load ~1-1.5)"
+set multiplot layout 2,1 title "2D dam break, Martin & Moyce n^2 = 2: error vs stepping time (2-core Debian 12 VM (2 x 2.1 GHz), 2026-12-24, idle)"
 set logscale x
 set grid
 set key top right
