@@ -1,11 +1,21 @@
 #include "sim/validation/dambreak.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "sim/diagnostics/interior_density.h"
 #include "sim/util/error.h"
 
 namespace mpsfx::validation {
+
+double column_top(std::vector<double> ys, double max_gap) {
+  if (ys.empty()) return 0.0;
+  std::sort(ys.begin(), ys.end());
+  double top = ys.front();
+  for (std::size_t q = 1; q < ys.size() && ys[q] - top <= max_gap; ++q) top = ys[q];
+  return top;
+}
 
 DamBreakMetrics run_dambreak(const SceneSpec& scene, const std::filesystem::path& refs) {
   if (scene.dimension != 2) throw InputError(scene.file, "/dimension", "the dam-break validation is 2D");
@@ -50,12 +60,14 @@ DamBreakMetrics run_dambreak(const SceneSpec& scene, const std::filesystem::path
       m.stats.t_solve += rs.t_solve;
       m.stats.t_neighbors += rs.t_neighbors;
       m.stats.ppe_iterations += rs.ppe_iterations;
-      double xf = 0.0, h = 0.0;
+      double xf = 0.0;
+      std::vector<double> wall_ys;  // heights of the fluid particles in the first column at the wall
       for (std::size_t i = 0; i < p.size(); ++i) {
         if (p.type[i] != ParticleType::Fluid) continue;
         xf = std::max(xf, p.x[i][0]);
-        if (p.x[i][0] < box.min[0] + l0) h = std::max(h, p.x[i][1]);
+        if (p.x[i][0] < box.min[0] + l0) wall_ys.push_back(p.x[i][1]);
       }
+      const double h = column_top(wall_ys, 2.0 * l0);
       const double interior_n = interior_mean_density(p, n0);
       m.t.push_back(sim.time());
       m.Z.push_back((xf + 0.5 * l0 - box.min[0]) / m.a);

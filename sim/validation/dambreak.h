@@ -25,6 +25,12 @@ struct DamBreakMetrics {
   std::vector<double> t, Z, H;    // sampled every 5 ms
 };
 
+// The residual column's top from the heights of the particles at the wall: from the lowest up, as long as no gap
+// wider than max_gap opens (0 for none). The highest particle near the wall is sometimes a drop flying past instead
+// of the column: one thrown back from the far wall put H at 2.75 for 0.05 s of the mixed-source a/l0 = 15 run of
+// the study and its height RMS at 0.62 (0.052 with this rule).
+double column_top(std::vector<double> ys, double max_gap);
+
 // Runs a 2D dam-break scene (first fluid block = the column at the left wall) until the references end, and
 // compares with M&M: n2 = 2 uses *_n2_front.csv / *_n2_height.csv, n2 = 1 the square-column file.
 DamBreakMetrics run_dambreak(const SceneSpec& scene, const std::filesystem::path& refs_dir);

@@ -20,6 +20,17 @@ void report(const char* what, const SceneSpec& s, const validation::DamBreakMetr
 
 // Tolerances: measured values (docs/validation.md) plus margin. The simulated surge leads the experiment, as in
 // most published particle and grid simulations of this case; the residual height agrees closely.
+// The residual height follows the column from the floor up and ignores a drop above a gap (a spray particle
+// passing the wall), however high it flies.
+TEST(DamBreak, ColumnTopIgnoresDropsAboveAGap) {
+  const double l0 = 0.01;
+  EXPECT_EQ(validation::column_top({}, 2 * l0), 0.0);
+  EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.015, 0.025, 0.035}, 2 * l0), 0.035);
+  EXPECT_DOUBLE_EQ(validation::column_top({0.035, 0.005, 0.83, 0.025, 0.015}, 2 * l0), 0.035);  // unsorted, a drop
+  EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.024, 0.043}, 2 * l0), 0.043);  // gaps up to 2 l0 bridge
+  EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.0255}, 2 * l0), 0.005);        // a wider one does not
+}
+
 TEST(DamBreak, MartinMoyceTallColumn) {
   const auto scene = test::load_repo_scene("scenes/dambreak_2d.json");
   const auto m = validation::run_dambreak(scene, validation::default_refs_dir());
