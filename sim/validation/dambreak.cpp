@@ -67,7 +67,7 @@ DamBreakMetrics run_dambreak(const SceneSpec& scene, const std::filesystem::path
         xf = std::max(xf, p.x[i][0]);
         if (p.x[i][0] < box.min[0] + l0) wall_ys.push_back(p.x[i][1]);
       }
-      const double h = column_top(wall_ys, 2.0 * l0);
+      const double h = column_top(wall_ys, 4.0 * l0);
       const double interior_n = interior_mean_density(p, n0);
       m.t.push_back(sim.time());
       m.Z.push_back((xf + 0.5 * l0 - box.min[0]) / m.a);

@@ -27,8 +27,9 @@ TEST(DamBreak, ColumnTopIgnoresDropsAboveAGap) {
   EXPECT_EQ(validation::column_top({}, 2 * l0), 0.0);
   EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.015, 0.025, 0.035}, 2 * l0), 0.035);
   EXPECT_DOUBLE_EQ(validation::column_top({0.035, 0.005, 0.83, 0.025, 0.015}, 2 * l0), 0.035);  // unsorted, a drop
-  EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.024, 0.043}, 2 * l0), 0.043);  // gaps up to 2 l0 bridge
+  EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.024, 0.043}, 2 * l0), 0.043);  // gaps up to max_gap bridge
   EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.0255}, 2 * l0), 0.005);        // a wider one does not
+  EXPECT_DOUBLE_EQ(validation::column_top({0.005, 0.0255}, 4 * l0), 0.0255);
 }
 
 TEST(DamBreak, MartinMoyceTallColumn) {
