@@ -26,8 +26,8 @@ struct DamBreakMetrics {
 };
 
 // The residual column's top from the heights of the particles at the wall: from the lowest up, as long as no gap
-// wider than max_gap opens (0 for none). run_dambreak uses 4 l0: the wall's first particle layer stretches as the
-// column slides down (gaps of 2.0-2.1 l0 at a/l0 = 30; a 2 l0 limit cut the column at a third of its height once),
+// wider than max_gap opens (0 when there are none). run_dambreak uses 4 l0: the wall's first particle layer stretches as the
+// column slides down (gaps of 2.0-2.1 l0 at a/l0 = 30; a 2 l0 limit cut the column at a sixth of its height once),
 // while a drop flying past is far above it. The highest particle near the wall was sometimes such a drop: one
 // thrown back from the far wall put H at 2.75 for 0.05 s of the study's mixed-source a/l0 = 15 run and its height
 // RMS at 0.62 (0.052 with this rule).
