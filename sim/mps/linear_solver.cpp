@@ -5,10 +5,9 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <limits>
 #include <cmath>
 #include <cstdint>
-#include <numeric>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 

@@ -9,6 +9,7 @@
 
 #include "sim/mps/kernel.h"
 #include "sim/mps/neighbor_grid.h"
+#include "sim/mps/pair_weights.h"
 
 namespace mpsfx::mps {
 
@@ -46,18 +47,16 @@ struct LaplacianCoeff {
   }
 };
 
-// pair_w: where given, receives w(r_ij) of each of i's entries in nl (0 for those use() leaves out), indexed like
-// nl.index, for the passes that need the same weights at the same positions.
-template <int D, class Use>
-double number_density(std::size_t i, const std::vector<VecD<D>>& x, const NeighborList& nl, double re, Use use,
-                      double* pair_w = nullptr) {
+// Number density of i over its whole list: sum_j w(r_ij, re). pair_w[k] (indexed like nl.index) receives each of
+// i's entries' weights, for the passes that need the same weights at the same positions. The weights come from
+// list_weights (four at a time where the CPU allows, bit for bit the same), summed in list order.
+template <int D>
+double number_density(std::size_t i, const std::vector<VecD<D>>& x, const NeighborList& nl, double re,
+                      double* pair_w) {
+  double* w = pair_w + nl.begin(i);
+  list_weights<D>(i, x, nl, re, w);
   double s = 0.0;
-  for (auto k = nl.begin(i); k < nl.end(i); ++k) {
-    const auto j = nl.index[k];
-    const double w = use(j) ? weight((x[j] - x[i]).norm(), re) : 0.0;
-    if (pair_w) pair_w[k] = w;
-    s += w;
-  }
+  for (std::size_t k = 0, n = nl.count(i); k < n; ++k) s += w[k];
   return s;
 }
 

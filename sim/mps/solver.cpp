@@ -11,7 +11,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
-#include "sim/mps/pair_weights.h"
 #include "sim/mps/two_phase.h"
 #include "sim/util/error.h"
 #include "sim/util/parallel.h"
@@ -227,16 +226,8 @@ void MpsSolver<D>::compute_number_density() {
   // and, where their radius is re too, the same weights (a square root and a division per pair each).
   const double re = cn_.re;
   pair_w_.resize(nl_.index.size());
-  parallel_over(p_.size(), [&](std::size_t i) {  // number_density's weights (list_weights), summed in list order
-    if (!need_[i]) {
-      p_.n[i] = 0.0;
-      return;
-    }
-    double* w = pair_w_.data() + nl_.begin(i);
-    list_weights<D>(i, p_.x, nl_, re, w);
-    double s = 0.0;
-    for (std::size_t k = 0, c = nl_.count(i); k < c; ++k) s += w[k];
-    p_.n[i] = s;
+  parallel_over(p_.size(), [&](std::size_t i) {
+    p_.n[i] = need_[i] ? number_density<D>(i, p_.x, nl_, re, pair_w_.data()) : 0.0;
   });
 }
 

@@ -45,7 +45,8 @@ void check_operators(double re_over_l0) {
   const auto all = [](auto) { return true; };
 
   // Number density of an interior particle equals n0.
-  EXPECT_NEAR(number_density<D>(mid, x, nl, c.re, all), c.n0, 1e-12 * c.n0);
+  std::vector<double> pair_w(nl.index.size());
+  EXPECT_NEAR(number_density<D>(mid, x, nl, c.re, pair_w.data()), c.n0, 1e-12 * c.n0);
 
   // Gradient of a linear field: exact (to rounding, 1e-9 relative).
   VecD<D> a;
