@@ -12,6 +12,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include "app/cli_common.h"
 #include "app/study_common.h"
@@ -21,6 +22,7 @@
 #include "sim/util/error.h"
 #include "sim/util/params.h"
 #include "sim/validation/bubble.h"
+#include "sim/validation/convergence.h"
 
 namespace fs = std::filesystem;
 
@@ -223,47 +225,71 @@ void stability(const nlohmann::json& base, const std::string& label, const fs::p
 // differences are monotone and shrinking) and the Richardson limit q3 + (q3 - q2) / (2^(p/2) - 1). References
 // (optional): Collins' cap-bubble speed for the mean, and given values for the largest velocity and the final
 // height (e.g. Hysing et al. 2009, test case 1).
-// Writes <scene name>_convergence.csv and .png.
+// An ensemble (--ensemble K): the rise of a water/air bubble is chaotic (single runs at Courant numbers 5 % apart
+// differ by +-4 %), so each level is run K times at Courant numbers spread over +-5 % of the scene's, and a level's
+// value is the members' mean with its standard error. A difference between levels smaller than twice its
+// standard error is scatter, not convergence: no order is fitted to it.
+// Writes <scene name>_convergence.csv (a row per level), _convergence_members.csv (a row per run) and .png.
 struct ConvergenceOptions {
   int levels = 0;
+  int ensemble = 1;
   double until = 0.2, interval = 0.01, t0 = 0.06, t1 = 0.18;
   double ref_vmax = 0, ref_final = 0;  // 0: none
   bool collins = true;
 };
 
-struct Level {
-  double l0 = 0;
-  std::size_t fluid = 0, gas = 0;
-  double mean = 0, vmax = 0, final_height = 0;  // mean rise velocity over the window, largest, final height
+struct Member {
+  double courant = 0;
   validation::BubbleRise rise;
 };
 
-struct Order {
-  bool valid = false;
-  double p = 0, extrapolated = 0;
-  std::string why;
+struct Level {
+  double l0 = 0;
+  std::size_t fluid = 0, gas = 0;
+  std::vector<Member> members;
+  // Over the members: means (the level's values) and their standard errors (0 for one member).
+  double mean = 0, vmax = 0, final_height = 0;  // mean rise velocity over the window, largest, final height
+  double se_mean = 0, se_vmax = 0, se_final = 0;
+  double intact = 0, burst = -1, steps = 0, wall = 0;  // means; burst over the members that burst (-1: none did)
+  bool diverged = false;                               // any member
 };
 
-Order observed_order(const std::vector<Level>& lv, double Level::*q) {
-  Order o;
+// Mean and standard error of the mean of q over the members.
+std::pair<double, double> mean_and_se(const std::vector<Member>& m, double (*q)(const validation::BubbleRise&)) {
+  std::vector<double> v;
+  for (const auto& x : m) v.push_back(q(x.rise));
+  return validation::mean_and_standard_error(v);
+}
+
+void summarise(Level& L) {
+  std::tie(L.mean, L.se_mean) = mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.rise_velocity; });
+  // Both of the centroid of all the gas (validation::BubbleRise).
+  std::tie(L.vmax, L.se_vmax) = mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.max_rise_velocity; });
+  std::tie(L.final_height, L.se_final) =
+      mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.final_gas_height; });
+  double burst = 0;
+  int bursts = 0;
+  for (const auto& m : L.members) {
+    L.intact += m.rise.intact_fraction / double(L.members.size());
+    L.steps += double(m.rise.steps) / double(L.members.size());
+    L.wall += m.rise.wall_seconds / double(L.members.size());
+    L.diverged |= m.rise.diverged;
+    if (m.rise.burst_time >= 0) { burst += m.rise.burst_time; ++bursts; }
+  }
+  L.burst = bursts > 0 ? burst / bursts : -1.0;
+}
+
+validation::ObservedOrder observed_order(const std::vector<Level>& lv, double Level::*q, double Level::*se) {
+  validation::ObservedOrder o;
   if (lv.size() < 3) { o.why = "fewer than three resolutions"; return o; }
   const std::size_t n = lv.size();
   for (std::size_t k = n - 3; k < n; ++k)
-    if (lv[k].rise.diverged) { o.why = "a run diverged"; return o; }
-  const double v1 = lv[n - 3].*q, v2 = lv[n - 2].*q, v3 = lv[n - 1].*q;
-  const double d12 = v1 - v2, d23 = v2 - v3;
-  if (d12 * d23 <= 0 || std::abs(d23) >= std::abs(d12)) {
-    o.why = fmt::format("differences {:+.4g}, {:+.4g} not monotone and shrinking", -d12, -d23);
-    return o;
-  }
-  const double r = std::sqrt(2.0);
-  o.valid = true;
-  o.p = std::log(d12 / d23) / std::log(r);
-  o.extrapolated = v3 + (v3 - v2) / (std::pow(r, o.p) - 1.0);
-  return o;
+    if (lv[k].diverged) { o.why = "a run diverged"; return o; }
+  return validation::observed_order({lv[n - 3].*q, lv[n - 2].*q, lv[n - 1].*q},
+                                    {lv[n - 3].*se, lv[n - 2].*se, lv[n - 1].*se}, std::sqrt(2.0));
 }
 
-std::string describe(const std::string& name, const Order& o, double ref) {
+std::string describe(const std::string& name, const validation::ObservedOrder& o, double ref) {
   if (!o.valid) return name + ": no observed order (" + o.why + ")";
   // Below 1/2 the differences hardly shrink (by less than 2^(1/4) a level): no asymptote is in sight, and the
   // Richardson "limit" of such a fit lies far outside the data (0.03 m/s from rises of 0.135-0.146 m/s, measured).
@@ -278,6 +304,9 @@ std::string describe(const std::string& name, const Order& o, double ref) {
   return s;
 }
 
+// Courant factors of an ensemble of k runs: evenly over [0.95, 1.05] (1 for a single run).
+double courant_factor(int member, int k) { return k < 2 ? 1.0 : 0.95 + 0.1 * member / double(k - 1); }
+
 void convergence(const nlohmann::json& base, const std::string& label, const fs::path& out,
                  const ConvergenceOptions& c, const std::string& machine) {
   const std::string name = base.value("name", std::string("bubble")) + "_convergence";
@@ -285,65 +314,101 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   const double R = base.at("fluid").at(1).at("sphere").at("radius").get<double>();
   const double g = std::abs(base.at("gravity").at(1).get<double>());
   const double collins = c.collins ? validation::collins_rise_velocity(g, R) : 0.0;
-  std::vector<Level> lv;
-  for (int k = 0; k < c.levels; ++k) {
+  const double courant = parse_scene(Params::from_json(base, label)).solver.courant;
+  // The scene at spacing h for ensemble member m (the Courant number changed only in an ensemble).
+  auto base_at = [&](double h, int m) {
     nlohmann::json j = base;
     j.erase("render");
+    j["l0"] = h;
+    if (c.ensemble > 1) j["solver"]["courant"] = courant * courant_factor(m, c.ensemble);
+    return j;
+  };
+  std::vector<Level> lv;
+  for (int k = 0; k < c.levels; ++k) {
     Level L;
     L.l0 = l0 * std::pow(0.5, 0.5 * k);
-    j["l0"] = L.l0;
-    const SceneSpec s = parse_scene(Params::from_json(j, label));
-    std::tie(L.fluid, L.gas) = fluid_and_gas_particles(s);
-    L.rise = validation::run_bubble_rise(s, c.until, c.interval, c.t0, c.t1);
-    L.mean = L.rise.rise_velocity;
-    L.vmax = L.rise.max_rise_velocity;  // both of the centroid of all the gas (validation::BubbleRise)
-    L.final_height = L.rise.final_gas_height;
-    std::fprintf(stderr, "convergence l0 = %.4g (%zu fluid, %zu gas): mean rise %.4f m/s, largest %.4f, final height "
-                 "%.4f, intact %.2f, %ld steps, %.1f s%s\n", L.l0, L.fluid, L.gas, L.rise.rise_velocity, L.vmax,
-                 L.final_height, L.rise.intact_fraction, L.rise.steps, L.rise.wall_seconds,
-                 L.rise.diverged ? (" DIVERGED: " + L.rise.diagnosis).c_str() : "");
+    // The members run side by side on the study's threads (a run's result does not depend on its threads; the
+    // projection's CHOLMOD solves are serial, so one run leaves a core idle). Each line is printed as its run ends.
+    L.members.resize(static_cast<std::size_t>(c.ensemble));
+    std::tie(L.fluid, L.gas) = fluid_and_gas_particles(parse_scene(Params::from_json(base_at(L.l0, 0), label)));
+    tbb::parallel_for(0, c.ensemble, [&](int m) {
+      Member& M = L.members[static_cast<std::size_t>(m)];
+      M.courant = courant * courant_factor(m, c.ensemble);
+      M.rise = validation::run_bubble_rise(parse_scene(Params::from_json(base_at(L.l0, m), label)), c.until, c.interval,
+                                           c.t0, c.t1);
+      const auto& r = M.rise;
+      std::fprintf(stderr, "convergence l0 = %.4g (%zu fluid, %zu gas), C = %.4g: mean rise %.4f m/s, largest %.4f, "
+                   "final height %.4f, intact %.2f, %ld steps, %.1f s%s\n", L.l0, L.fluid, L.gas, M.courant,
+                   r.rise_velocity, r.max_rise_velocity, r.final_gas_height, r.intact_fraction, r.steps, r.wall_seconds,
+                   r.diverged ? (" DIVERGED: " + r.diagnosis).c_str() : "");
+    });
+    summarise(L);
     lv.push_back(std::move(L));
   }
-  const Order o_mean = observed_order(lv, &Level::mean);
-  const Order o_vmax = observed_order(lv, &Level::vmax);
-  const Order o_final = observed_order(lv, &Level::final_height);
+  const validation::ObservedOrder o_mean = observed_order(lv, &Level::mean, &Level::se_mean);
+  const validation::ObservedOrder o_vmax = observed_order(lv, &Level::vmax, &Level::se_vmax);
+  const validation::ObservedOrder o_final = observed_order(lv, &Level::final_height, &Level::se_final);
   const std::string summary = describe(fmt::format("mean rise {:g}-{:g} s", c.t0, c.t1), o_mean, collins) + "; " +
                               describe("largest rise velocity", o_vmax, c.ref_vmax) + "; " +
                               describe(fmt::format("height at {:g} s", c.until), o_final, c.ref_final);
   std::string csv = "l0,fluid_particles,gas_particles,mean_rise_velocity,collins,max_rise_velocity,ref_max_rise,"
-                    "final_height,ref_final_height,intact_fraction,burst_time,steps,wall_rise,diverged\n";
-  std::string dat;
+                    "final_height,ref_final_height,intact_fraction,burst_time,steps,wall_rise,diverged,members,"
+                    "se_mean_rise_velocity,se_max_rise_velocity,se_final_height\n";
+  std::string members = "l0,courant,mean_rise_velocity,max_rise_velocity,final_height,intact_fraction,burst_time,"
+                        "steps,wall_rise,diverged\n";
+  std::string dat, dat_members;
   for (const auto& L : lv) {
-    csv += fmt::format("{:g},{},{},{:.5f},{:.5f},{:.5f},{:g},{:.5f},{:g},{:.3f},{:.3f},{},{:.2f},{}\n", L.l0, L.fluid,
-                       L.gas, L.rise.rise_velocity, collins, L.vmax, c.ref_vmax, L.final_height, c.ref_final,
-                       L.rise.intact_fraction, L.rise.burst_time, L.rise.steps, L.rise.wall_seconds,
-                       L.rise.diverged ? 1 : 0);
-    if (!L.rise.diverged)
-      dat += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.1f}\n", L.l0, L.rise.rise_velocity, L.vmax, L.final_height,
-                         L.rise.wall_seconds);
+    csv += fmt::format("{:g},{},{},{:.5f},{:.5f},{:.5f},{:g},{:.5f},{:g},{:.3f},{:.3f},{:.0f},{:.2f},{},{},{:.5f},{:.5f},"
+                       "{:.5f}\n", L.l0, L.fluid, L.gas, L.mean, collins, L.vmax, c.ref_vmax, L.final_height,
+                       c.ref_final, L.intact, L.burst, L.steps, L.wall, L.diverged ? 1 : 0, L.members.size(),
+                       L.se_mean, L.se_vmax, L.se_final);
+    for (const auto& M : L.members) {
+      const auto& r = M.rise;
+      members += fmt::format("{:g},{:.5g},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{},{:.2f},{}\n", L.l0, M.courant,
+                             r.rise_velocity, r.max_rise_velocity, r.final_gas_height, r.intact_fraction, r.burst_time,
+                             r.steps, r.wall_seconds, r.diverged ? 1 : 0);
+      if (!r.diverged)
+        dat_members += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f}\n", L.l0, r.rise_velocity, r.max_rise_velocity,
+                                   r.final_gas_height);
+    }
+    if (!L.diverged)
+      dat += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.1f} {:.5f} {:.5f} {:.5f}\n", L.l0, L.mean, L.vmax,
+                         L.final_height, L.wall, L.se_mean, L.se_vmax, L.se_final);
   }
   csv += "# " + summary + "\n";
   write_file_atomically(out / (name + ".csv"), csv);
+  if (c.ensemble > 1) write_file_atomically(out / (name + "_members.csv"), members);
   write_file_atomically(out / (name + ".dat"), dat.empty() ? std::string("# none\n") : dat);
+  write_file_atomically(out / (name + "_members.dat"), dat_members.empty() ? std::string("# none\n") : dat_members);
   auto ref_line = [](double v, const std::string& what) {
     return v > 0 ? fmt::format(", {:.5f} with lines dt 2 lw 2 title '{}'", v, what) : std::string();
   };
   std::string title = summary;
   for (std::size_t p = title.find("; "); p != std::string::npos; p = title.find("; ", p)) title.replace(p, 2, "\\n");
+  // Level means with error bars of two standard errors, and each run as a small point beside them.
+  const std::string runs = c.ensemble > 1 ? fmt::format(", '{}_members.dat' using 1:2 with points pt 6 ps 0.6 lc 1 "
+                                                        "title 'runs (Courant +-5 %)', '' using 1:3 with points pt 4 "
+                                                        "ps 0.6 lc 2 notitle", name)
+                                          : std::string();
+  const std::string runs_h = c.ensemble > 1 ? fmt::format(", '{}_members.dat' using 1:4 with points pt 6 ps 0.6 lc 1 "
+                                                          "title 'runs'", name)
+                                            : std::string();
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1400,650 font ',10' noenhanced\n"
       "set output '{}.png'\n"
-      "set multiplot layout 1,2 title \"rise vs particle spacing{}\\n{}\"\n"
-      "set logscale x\nset grid\nset key bottom left\nset xrange [*:*] reverse\nset xlabel 'l0 [m] (log)'\n"
+      "set multiplot layout 1,2 title \"rise vs particle spacing{}{}\\n{}\"\n"
+      "set logscale x\nset grid\nset key bottom left\nset xrange [{:.4g}:{:.4g}]\nset xlabel 'l0 [m] (log)'\n"
       "set ylabel 'rise velocity [m/s]'\n"
-      "plot '{}.dat' using 1:2 with linespoints lw 2 pt 7 title 'mean over {:g}-{:g} s', \\\n"
-      "     '' using 1:3 with linespoints lw 2 pt 5 title 'largest', \\\n"
-      "     '' using 1:2:(sprintf('%.0f s', $5)) with labels font ',8' offset 0,1 notitle{}{}\n"
+      "plot '{}.dat' using 1:2:(2*$6) with yerrorlines lw 2 pt 7 lc 1 title 'mean over {:g}-{:g} s', \\\n"
+      "     '' using 1:3:(2*$7) with yerrorlines lw 2 pt 5 lc 2 title 'largest', \\\n"
+      "     '' using 1:2:(sprintf('%.0f s', $5)) with labels font ',8' offset 0,1.5 notitle{}{}{}\n"
       "set ylabel 'centroid height at {:g} s [m]'\n"
-      "plot '{}.dat' using 1:4 with linespoints lw 2 pt 7 title 'MPS'{}\n"
+      "plot '{}.dat' using 1:4:(2*$8) with yerrorlines lw 2 pt 7 lc 1 title 'MPS'{}{}\n"
       "unset multiplot\n",
-      name, machine_suffix(machine), title, name, c.t0, c.t1, ref_line(collins, "Collins 0.52 sqrt(gR)"),
-      ref_line(c.ref_vmax, "reference largest"), c.until, name, ref_line(c.ref_final, "reference"));
+      name, machine_suffix(machine),
+      c.ensemble > 1 ? fmt::format(" (mean of {} runs a level, bars 2 standard errors)", c.ensemble) : std::string(),
+      title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, name, c.t0, c.t1, runs, ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"),
+      c.until, name, runs_h, ref_line(c.ref_final, "reference"));
   draw_chart(out, name + ".gp", gp);
   std::printf("%s\n", summary.c_str());
 }
@@ -361,6 +426,10 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
                   "instead of the matrix: the base scene's rise at N resolutions l0 x 2^(-k/2), k < N, with the "
                   "observed orders (<scene name>_convergence.csv/.png)")
       ->check(CLI::Range(2, 5));
+  cmd->add_option("--ensemble", cv->ensemble,
+                  "convergence: runs per level at Courant numbers spread over +-5 % of the scene's; a level's values "
+                  "are their mean and standard error (<scene name>_convergence_members.csv: every run)")
+      ->check(CLI::Range(1, 16));
   cmd->add_option("--until", cv->until, "convergence: simulated time of each run, s")->check(CLI::PositiveNumber);
   cmd->add_option("--interval", cv->interval, "convergence: measurement interval, s")->check(CLI::PositiveNumber);
   cmd->add_option("--window", cv->t0, "convergence: start of the mean-rise window, s (end: --window-end)");

@@ -150,15 +150,16 @@ TEST(CliStudy, BubbleQuickWritesRowsStabilityAndReplots) {
   EXPECT_EQ(lines_of(scratch.path() / "re" / "bubble_study_rise.dat"), 1);  // the broken-up run is not plotted
 }
 
-// --convergence on Hysing's benchmark, two short levels (0.5 s at l0 = 0.05 and 0.035): a row per level with the
-// reference columns, the summary line, the chart; two levels give no order and say why. A window outside the run
-// is refused with a message naming the option.
+// --convergence on Hysing's benchmark, two short levels (0.5 s at l0 = 0.05 and 0.035), an ensemble of two runs a
+// level: a row per level with the reference columns and the members' count, a row per run at Courant numbers 5 %
+// either side of the scene's, the summary line, the chart; two levels give no order and say why. A window outside
+// the run is refused with a message naming the option.
 TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   ScratchDir scratch("mpsfx_test_study_");
   const fs::path out = scratch.path() / "conv";
   const std::string scene = (fs::path(MPSFX_SOURCE_DIR) / "scenes/rising_bubble_hysing.json").string();
   RunResult r = study("bubble --threads 2 --scene " + scene + " --convergence 2 --until 0.5 --interval 0.05 --window 0.1 "
-                      "--window-end 0.5 --ref-max-rise 0.2417 --no-collins -o " + out.string(), scratch.path());
+                      "--window-end 0.5 --ref-max-rise 0.2417 --no-collins --ensemble 2 -o " + out.string(), scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
   std::ifstream in(out / "rising_bubble_hysing_convergence.csv");
   std::vector<std::string> lines;
@@ -168,14 +169,24 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   EXPECT_EQ(lines[2].rfind("0.0353553,1596,156,", 0), 0u) << lines[2];
   EXPECT_NE(lines[3].find("no observed order (fewer than three resolutions)"), std::string::npos) << lines[3];
   EXPECT_TRUE(fs::exists(out / "rising_bubble_hysing_convergence.png"));
-  // The bubble rises in the first 0.5 s at both spacings (the benchmark's bubble: about 0.07 by then).
-  auto mean_rise = [](const std::string& l) {
+  // members (15th column) and the standard errors after it; two different runs a level scatter (se > 0).
+  auto column = [](const std::string& l, int c) {
     std::string rest = l;
-    for (int i = 0; i < 3; ++i) rest = rest.substr(rest.find(',') + 1);
-    return std::stod(rest.substr(0, rest.find(',')));
+    for (int i = 0; i < c; ++i) rest = rest.substr(rest.find(',') + 1);
+    return rest.substr(0, rest.find(','));
   };
-  EXPECT_GT(mean_rise(lines[1]), 0.05);
-  EXPECT_GT(mean_rise(lines[2]), 0.05);
+  EXPECT_EQ(column(lines[1], 14), "2") << lines[1];
+  EXPECT_GT(std::stod(column(lines[1], 15)), 0.0) << lines[1];
+  std::ifstream members_in(out / "rising_bubble_hysing_convergence_members.csv");
+  std::vector<std::string> members;
+  for (std::string l; std::getline(members_in, l);) members.push_back(l);
+  ASSERT_EQ(members.size(), 5u);
+  EXPECT_EQ(members[1].rfind("0.05,0.19,", 0), 0u) << members[1];  // the scene's Courant 0.2, -5 %
+  EXPECT_EQ(members[2].rfind("0.05,0.21,", 0), 0u) << members[2];
+  EXPECT_EQ(members[4].rfind("0.0353553,0.21,", 0), 0u) << members[4];
+  // The bubble rises in the first 0.5 s at both spacings (the benchmark's bubble: about 0.07 by then).
+  EXPECT_GT(std::stod(column(lines[1], 3)), 0.05);
+  EXPECT_GT(std::stod(column(lines[2], 3)), 0.05);
   r = study("bubble --scene " + scene + " --convergence 2 --until 0.5 --window 0.4 --window-end 0.6 -o " + out.string(),
             scratch.path());
   EXPECT_NE(r.status, 0);
