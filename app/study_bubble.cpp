@@ -3,7 +3,8 @@
 // a static bubble (sigma/R), each against its stepping wall time, with the Pareto fronts; diverged configurations
 // are rows of the CSV (their failure is the result). Also a stability table: density ratio x PPE operator, and
 // time steps past the capillary limit. Writes bubble_study.csv, bubble_stability.csv and bubble_study.png.
-// --convergence N: the base scene's rise over N resolutions and its observed orders.
+// --convergence N: the base scene's rise over N resolutions and its observed orders (--ensemble K: K runs a level,
+// their mean and standard error).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -249,7 +250,8 @@ struct Level {
   std::vector<Member> members;
   // Over the members: means (the level's values) and their standard errors (0 for one member).
   double mean = 0, vmax = 0, final_height = 0;  // mean rise velocity over the window, largest, final height
-  double se_mean = 0, se_vmax = 0, se_final = 0;
+  double gas_mean = 0;                          // the mean rise velocity of all the gas's centroid over the window
+  double se_mean = 0, se_vmax = 0, se_final = 0, se_gas_mean = 0;
   double intact = 0, burst = -1, steps = 0, wall = 0;  // means; burst over the members that burst (-1: none did)
   bool diverged = false;                               // any member
 };
@@ -267,6 +269,8 @@ void summarise(Level& L) {
   std::tie(L.vmax, L.se_vmax) = mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.max_rise_velocity; });
   std::tie(L.final_height, L.se_final) =
       mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.final_gas_height; });
+  std::tie(L.gas_mean, L.se_gas_mean) =
+      mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.gas_rise_velocity; });
   double burst = 0;
   int bursts = 0;
   for (const auto& m : L.members) {
@@ -348,32 +352,35 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   const validation::ObservedOrder o_mean = observed_order(lv, &Level::mean, &Level::se_mean);
   const validation::ObservedOrder o_vmax = observed_order(lv, &Level::vmax, &Level::se_vmax);
   const validation::ObservedOrder o_final = observed_order(lv, &Level::final_height, &Level::se_final);
+  const validation::ObservedOrder o_gas = observed_order(lv, &Level::gas_mean, &Level::se_gas_mean);
   const std::string summary = describe(fmt::format("mean rise {:g}-{:g} s", c.t0, c.t1), o_mean, collins) + "; " +
+                              describe(fmt::format("all gas's mean rise {:g}-{:g} s", c.t0, c.t1), o_gas, collins) +
+                              "; " +
                               describe("largest rise velocity", o_vmax, c.ref_vmax) + "; " +
                               describe(fmt::format("height at {:g} s", c.until), o_final, c.ref_final);
   std::string csv = "l0,fluid_particles,gas_particles,mean_rise_velocity,collins,max_rise_velocity,ref_max_rise,"
                     "final_height,ref_final_height,intact_fraction,burst_time,steps,wall_rise,diverged,members,"
-                    "se_mean_rise_velocity,se_max_rise_velocity,se_final_height\n";
+                    "se_mean_rise_velocity,se_max_rise_velocity,se_final_height,gas_rise_velocity,se_gas_rise_velocity\n";
   std::string members = "l0,courant,mean_rise_velocity,max_rise_velocity,final_height,intact_fraction,burst_time,"
-                        "steps,wall_rise,diverged\n";
+                        "steps,wall_rise,diverged,gas_rise_velocity\n";
   std::string dat, dat_members;
   for (const auto& L : lv) {
     csv += fmt::format("{:g},{},{},{:.5f},{:.5f},{:.5f},{:g},{:.5f},{:g},{:.3f},{:.3f},{:.0f},{:.2f},{},{},{:.5f},{:.5f},"
-                       "{:.5f}\n", L.l0, L.fluid, L.gas, L.mean, collins, L.vmax, c.ref_vmax, L.final_height,
-                       c.ref_final, L.intact, L.burst, L.steps, L.wall, L.diverged ? 1 : 0, L.members.size(),
-                       L.se_mean, L.se_vmax, L.se_final);
+                       "{:.5f},{:.5f},{:.5f}\n", L.l0, L.fluid, L.gas, L.mean, collins, L.vmax, c.ref_vmax,
+                       L.final_height, c.ref_final, L.intact, L.burst, L.steps, L.wall, L.diverged ? 1 : 0,
+                       L.members.size(), L.se_mean, L.se_vmax, L.se_final, L.gas_mean, L.se_gas_mean);
     for (const auto& M : L.members) {
       const auto& r = M.rise;
-      members += fmt::format("{:g},{:.5g},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{},{:.2f},{}\n", L.l0, M.courant,
+      members += fmt::format("{:g},{:.5g},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{},{:.2f},{},{:.5f}\n", L.l0, M.courant,
                              r.rise_velocity, r.max_rise_velocity, r.final_gas_height, r.intact_fraction, r.burst_time,
-                             r.steps, r.wall_seconds, r.diverged ? 1 : 0);
+                             r.steps, r.wall_seconds, r.diverged ? 1 : 0, r.gas_rise_velocity);
       if (!r.diverged)
-        dat_members += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f}\n", L.l0, r.rise_velocity, r.max_rise_velocity,
-                                   r.final_gas_height);
+        dat_members += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.5f}\n", L.l0, r.rise_velocity,
+                                   r.max_rise_velocity, r.final_gas_height, r.gas_rise_velocity);
     }
     if (!L.diverged)
-      dat += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.1f} {:.5f} {:.5f} {:.5f}\n", L.l0, L.mean, L.vmax,
-                         L.final_height, L.wall, L.se_mean, L.se_vmax, L.se_final);
+      dat += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.1f} {:.5f} {:.5f} {:.5f} {:.5f} {:.5f}\n", L.l0, L.mean, L.vmax,
+                         L.final_height, L.wall, L.se_mean, L.se_vmax, L.se_final, L.gas_mean, L.se_gas_mean);
   }
   csv += "# " + summary + "\n";
   write_file_atomically(out / (name + ".csv"), csv);
@@ -388,7 +395,8 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   // Level means with error bars of two standard errors, and each run as a small point beside them.
   const std::string runs = c.ensemble > 1 ? fmt::format(", '{}_members.dat' using 1:2 with points pt 6 ps 0.6 lc 1 "
                                                         "title 'runs (Courant +-5 %)', '' using 1:3 with points pt 4 "
-                                                        "ps 0.6 lc 2 notitle", name)
+                                                        "ps 0.6 lc 2 notitle, '' using 1:5 with points pt 8 ps 0.6 lc 3 "
+                                                        "notitle", name)
                                           : std::string();
   const std::string runs_h = c.ensemble > 1 ? fmt::format(", '{}_members.dat' using 1:4 with points pt 6 ps 0.6 lc 1 "
                                                           "title 'runs'", name)
@@ -401,13 +409,14 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
       "set ylabel 'rise velocity [m/s]'\n"
       "plot '{}.dat' using 1:2:(2*$6) with yerrorlines lw 2 pt 7 lc 1 title 'mean over {:g}-{:g} s', \\\n"
       "     '' using 1:3:(2*$7) with yerrorlines lw 2 pt 5 lc 2 title 'largest', \\\n"
+      "     '' using 1:9:(2*$10) with yerrorlines lw 2 pt 9 lc 3 title 'mean of all the gas over {:g}-{:g} s', \\\n"
       "     '' using 1:2:(sprintf('%.0f s', $5)) with labels font ',8' offset 0,1.5 notitle{}{}{}\n"
       "set ylabel 'centroid height at {:g} s [m]'\n"
       "plot '{}.dat' using 1:4:(2*$8) with yerrorlines lw 2 pt 7 lc 1 title 'MPS'{}{}\n"
       "unset multiplot\n",
       name, machine_suffix(machine),
       c.ensemble > 1 ? fmt::format(" (mean of {} runs a level, bars 2 standard errors)", c.ensemble) : std::string(),
-      title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, name, c.t0, c.t1, runs, ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"),
+      title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, name, c.t0, c.t1, c.t0, c.t1, runs, ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"),
       c.until, name, runs_h, ref_line(c.ref_final, "reference"));
   draw_chart(out, name + ".gp", gp);
   std::printf("%s\n", summary.c_str());

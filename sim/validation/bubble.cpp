@@ -56,6 +56,9 @@ BubbleRise run_bubble_rise(const SceneSpec& scene, double until, double interval
     r.intact_fraction = 1.0;
     for (std::size_t k = a; k <= b; ++k)
       r.intact_fraction = std::min(r.intact_fraction, static_cast<double>(r.frames[k].largest) / n0);
+    if (r.frames[a].gas_particles > 0 && r.frames[b].gas_particles > 0)
+      r.gas_rise_velocity =
+          (r.frames[b].gas_centroid[1] - r.frames[a].gas_centroid[1]) / (r.frames[b].time - r.frames[a].time);
   }
   const auto& f = r.frames;
   for (std::size_t i = 1; i + 1 < f.size(); ++i)

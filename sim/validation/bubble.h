@@ -25,6 +25,9 @@ struct BubbleRise {
   // cluster's centroid jumps when a particle joins or leaves it): the largest rise velocity between frames
   // (central differences) and the height in the last frame.
   double max_rise_velocity = 0.0, final_gas_height = 0.0;
+  // The mean rise velocity of the centroid of all the gas over [t0, t1]: unlike rise_velocity it does not jump when
+  // the trailing gas sheds from the largest cluster (whose centroid then moves up to the cap that is left).
+  double gas_rise_velocity = 0.0;
   // Incompressibility: the largest, over the frames, of the liquid's mean number density n/n0 away from its free
   // surface (liquid particles with n >= 0.97 n0).
   double liquid_density_peak = 0.0;
