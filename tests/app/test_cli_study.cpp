@@ -187,6 +187,9 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   // The bubble rises in the first 0.5 s at both spacings (the benchmark's bubble: about 0.07 by then).
   EXPECT_GT(std::stod(column(lines[1], 3)), 0.05);
   EXPECT_GT(std::stod(column(lines[2], 3)), 0.05);
+  // The centroid of all the gas (19th column) rises with the largest cluster's: this bubble stays one body.
+  EXPECT_NEAR(std::stod(column(lines[1], 18)), std::stod(column(lines[1], 3)), 0.005) << lines[1];
+  EXPECT_NEAR(std::stod(column(lines[2], 18)), std::stod(column(lines[2], 3)), 0.005) << lines[2];
   r = study("bubble --scene " + scene + " --convergence 2 --until 0.5 --window 0.4 --window-end 0.6 -o " + out.string(),
             scratch.path());
   EXPECT_NE(r.status, 0);
