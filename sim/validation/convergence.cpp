@@ -21,7 +21,8 @@ ObservedOrder observed_order(const double (&q)[3], const double (&se)[3], double
   ObservedOrder o;
   const double d01 = q[0] - q[1], d12 = q[1] - q[2];
   const double s01 = std::hypot(se[0], se[1]), s12 = std::hypot(se[1], se[2]);
-  if (std::abs(d01) <= 2 * s01 || std::abs(d12) <= 2 * s12) {
+  // Exact values (no ensemble: standard errors 0) skip this test; a zero difference is then "not monotone" below.
+  if ((s01 > 0 || s12 > 0) && (std::abs(d01) <= 2 * s01 || std::abs(d12) <= 2 * s12)) {
     o.why = fmt::format("differences {:+.4g} +- {:.2g}, {:+.4g} +- {:.2g} (standard errors) not both beyond twice "
                         "their standard error: within the ensemble's scatter", -d01, s01, -d12, s12);
     return o;

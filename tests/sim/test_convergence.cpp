@@ -33,6 +33,9 @@ TEST(ObservedOrder, DifferencesWithinTwiceTheirStandardErrorAreScatter) {
 
 TEST(ObservedOrder, NonMonotoneOrGrowingDifferencesGiveNoOrder) {
   EXPECT_FALSE(observed_order({1.3, 1.15, 1.2}, {0.0, 0.0, 0.0}, std::sqrt(2.0)).valid);  // turns back
+  const ObservedOrder z = observed_order({1.3, 1.15, 1.15}, {0.0, 0.0, 0.0}, std::sqrt(2.0));  // exact, no change
+  EXPECT_FALSE(z.valid);
+  EXPECT_NE(z.why.find("not monotone"), std::string::npos) << z.why;
   const ObservedOrder g = observed_order({1.3, 1.25, 1.1}, {0.0, 0.0, 0.0}, std::sqrt(2.0));  // grows
   EXPECT_FALSE(g.valid);
   EXPECT_NE(g.why.find("not monotone and shrinking"), std::string::npos) << g.why;
