@@ -319,12 +319,12 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   const double g = std::abs(base.at("gravity").at(1).get<double>());
   const double collins = c.collins ? validation::collins_rise_velocity(g, R) : 0.0;
   const double courant = parse_scene(Params::from_json(base, label)).solver.courant;
-  // The scene at spacing h for ensemble member m (the Courant number changed only in an ensemble).
-  auto base_at = [&](double h, int m) {
+  // The scene at spacing h with Courant number C (written only in an ensemble: a single run keeps the scene's).
+  auto base_at = [&](double h, double C) {
     nlohmann::json j = base;
     j.erase("render");
     j["l0"] = h;
-    if (c.ensemble > 1) j["solver"]["courant"] = courant * courant_factor(m, c.ensemble);
+    if (c.ensemble > 1) j["solver"]["courant"] = C;
     return j;
   };
   std::vector<Level> lv;
@@ -334,12 +334,12 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
     // The members run side by side on the study's threads (a run's result does not depend on its threads; the
     // projection's CHOLMOD solves are serial, so one run leaves a core idle). Each line is printed as its run ends.
     L.members.resize(static_cast<std::size_t>(c.ensemble));
-    std::tie(L.fluid, L.gas) = fluid_and_gas_particles(parse_scene(Params::from_json(base_at(L.l0, 0), label)));
+    std::tie(L.fluid, L.gas) = fluid_and_gas_particles(parse_scene(Params::from_json(base_at(L.l0, courant), label)));
     tbb::parallel_for(0, c.ensemble, [&](int m) {
       Member& M = L.members[static_cast<std::size_t>(m)];
       M.courant = courant * courant_factor(m, c.ensemble);
-      M.rise = validation::run_bubble_rise(parse_scene(Params::from_json(base_at(L.l0, m), label)), c.until, c.interval,
-                                           c.t0, c.t1);
+      M.rise = validation::run_bubble_rise(parse_scene(Params::from_json(base_at(L.l0, M.courant), label)), c.until,
+                                           c.interval, c.t0, c.t1);
       const auto& r = M.rise;
       std::fprintf(stderr, "convergence l0 = %.4g (%zu fluid, %zu gas), C = %.4g: mean rise %.4f m/s, largest %.4f, "
                    "final height %.4f, intact %.2f, %ld steps, %.1f s%s\n", L.l0, L.fluid, L.gas, M.courant,
@@ -384,9 +384,11 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   }
   csv += "# " + summary + "\n";
   write_file_atomically(out / (name + ".csv"), csv);
-  if (c.ensemble > 1) write_file_atomically(out / (name + "_members.csv"), members);
   write_file_atomically(out / (name + ".dat"), dat.empty() ? std::string("# none\n") : dat);
-  write_file_atomically(out / (name + "_members.dat"), dat_members.empty() ? std::string("# none\n") : dat_members);
+  if (c.ensemble > 1) {
+    write_file_atomically(out / (name + "_members.csv"), members);
+    write_file_atomically(out / (name + "_members.dat"), dat_members.empty() ? std::string("# none\n") : dat_members);
+  }
   auto ref_line = [](double v, const std::string& what) {
     return v > 0 ? fmt::format(", {:.5f} with lines dt 2 lw 2 title '{}'", v, what) : std::string();
   };
@@ -416,8 +418,9 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
       "unset multiplot\n",
       name, machine_suffix(machine),
       c.ensemble > 1 ? fmt::format(" (mean of {} runs a level, bars 2 standard errors)", c.ensemble) : std::string(),
-      title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, name, c.t0, c.t1, c.t0, c.t1, runs, ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"),
-      c.until, name, runs_h, ref_line(c.ref_final, "reference"));
+      title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, name, c.t0, c.t1, c.t0, c.t1, runs,
+      ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"), c.until, name, runs_h,
+      ref_line(c.ref_final, "reference"));
   draw_chart(out, name + ".gp", gp);
   std::printf("%s\n", summary.c_str());
 }
