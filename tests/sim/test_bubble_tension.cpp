@@ -409,22 +409,65 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
     // R/l0 = 8), which alone lengthens the period by 1/sqrt(0.68) = +21%; the tolerance (45%) holds the measured
     // state, so a change that makes it worse fails. 2026-12-23, with CSF's conditioning guard (no force on
     // ill-conditioned neighbourhoods): crossings 0.0945 / 0.1817 / 0.3427 s, 0.2482 s (+8.2%), but the half-periods
-    // are uneven (0.087 and 0.161 s): not a clean oscillation, so not taken as an improvement.
+    // are uneven (0.087 and 0.161 s): not a clean oscillation, so not taken as an improvement. 2026-12-24: crossings
+    // 0.0945 / 0.2708 / 0.3867 s, 0.2923 s (+27.4%), half-periods 0.176 and 0.116 s, as uneven.
     EXPECT_GT(period, ref.period) << model;
     EXPECT_LT(period, 1.45 * ref.period) << model;
   }
 }
 
+// A drop of fluid "inner" oscillating in mode 2 inside fluid "outer" (a two_fluid_drop_json scene of tension
+// ref.sigma and drop radius ref.R): the inner fluid starts with the straining flow v = 4 (x, -y), and the moment
+// <x^2> - <y^2> of its particles, sampled every 2 ms over 3 Lamb periods, is fitted with a damped sinusoid. The
+// reference period is Lamb's, omega^2 = 6 sigma / ((rho_in + rho_out) R^3), for the particle drop's own radius
+// sqrt(N l0^2 / pi) (within 2 % of R) and the scene's two densities.
+struct DropOscillation {
+  int inner_particles = 0;
+  double R_eq = 0, lamb = 0, error = 0;
+  DampedFit fit;
+  std::string diverged;  // the diagnosis, when the run diverged
+};
+
+DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma) {
+  const int inner = material_index(scene, "inner"), outer = material_index(scene, "outer");
+  const double rho_in = scene.materials[inner].density, rho_out = scene.materials[outer].density;
+  Simulation<2> sim(scene);
+  auto& p = sim.solver().particles();
+  DropOscillation r;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid && p.material[i] == inner) {
+      p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
+      ++r.inner_particles;
+    }
+  r.R_eq = std::sqrt(r.inner_particles * scene.l0 * scene.l0 / M_PI);
+  r.lamb = 2 * M_PI / std::sqrt(6 * sigma / ((rho_in + rho_out) * std::pow(r.R_eq, 3)));
+  std::vector<double> ts, ms;
+  try {
+    while (sim.time() < 3 * r.lamb) {
+      sim.advance_to(sim.time() + 0.002);
+      ts.push_back(sim.time());
+      ms.push_back(mode2_moment(p, inner));
+    }
+  } catch (const DivergenceError& e) {
+    r.diverged = e.what();
+    return r;
+  }
+  const double w = 2 * M_PI / r.lamb;
+  r.fit = fit_damped_oscillation(ts, ms, 0.5 * w, 1.5 * w);
+  r.error = (r.fit.period - r.lamb) / r.lamb;
+  return r;
+}
+
 // Oscillating 2D drop inside a second fluid of the same density (the reference row "PySPH oscillating_rod.py
 // (Morris 2000 style)": R = 0.2, sigma = 1, rho_in = rho_out = 1, mode 2: Lamb omega^2 = 6 sigma / ((rho_in + rho_out)
-// R^3), period 0.3245 s), CSF with the MPS Laplacian PPE, viscosity 0.01 in both, in a closed tank of half-width 2R.
-// The inner fluid starts with the straining flow v = 4 (x, -y); the moment <x^2> - <y^2> of the inner particles is
-// fitted with a damped sinusoid over 3 periods. The reference period is Lamb's for the particle drop's own radius
-// (sqrt(N l0^2 / pi), within 2 % of R). Measured (2026-12-18): +25.0 % at R/l0 = 6, +20.0 % at 8, +15.7 % at 12 —
+// R^3), period 0.3245 s), CSF with the MPS Laplacian PPE, viscosity 0.01 in both, in a closed tank of half-width 2R
+// (run_oscillating_drop). Measured (2026-12-18): +25.0 % at R/l0 = 6, +20.0 % at 8, +15.7 % at 12 —
 // first order in l0/R, e = 6.4 % + 1.1 l0/R, towards a limit near +6 % (the tank, half-width 2R, adds 2-3 % against
-// an unbounded outer fluid; a probe at R/l0 = 16 gave +11 % and diverged after 0.8 s as its spurious currents grew,
-// docs/bubble.md). The free drop of OscillatingDropMode2PeriodMatchesLamb is +39 % at R/l0 = 8: there the liquid
-// carries only half the colour jump.
+// an unbounded outer fluid: +17.6 % at R/l0 = 8 with half-width 3R; a probe at R/l0 = 16 gave +11 % and diverged
+// after 0.8 s as its spurious currents grew, docs/bubble.md). The error is in the outer fluid's share: with the
+// inner fluid 3 and 10 times denser it is +8.5 % and +2.3 % at R/l0 = 8 (2026-12-24, docs/bubble.md). The free drop
+// of OscillatingDropMode2PeriodMatchesLamb is +27 % at R/l0 = 8 (+39 % when first measured), with uneven
+// half-periods: there the liquid carries only half the colour jump.
 TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
   test::TensionRef ref;
   for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
@@ -433,46 +476,57 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
   EXPECT_NEAR(ref.period, 2 * M_PI / std::sqrt(6 * ref.sigma / ((ref.rho_in + ref.rho_out) * std::pow(ref.R, 3))), 1e-4);
   std::vector<double> errors;
   for (double R_l0 : {6.0, 12.0}) {
-    const double l0 = ref.R / R_l0;
-    auto scene = test::scene_from(
-        test::two_fluid_drop_json(l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, 0.01, "csf_brackbill1992", "laplacian"));
-    const int inner = material_index(scene, "inner");
-    Simulation<2> sim(scene);
-    auto& p = sim.solver().particles();
-    int count = 0;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.type[i] == ParticleType::Fluid && p.material[i] == inner) {
-        p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
-        ++count;
-      }
-    const double R_eq = std::sqrt(count * l0 * l0 / M_PI);
-    const double lamb = ref.period * std::pow(R_eq / ref.R, 1.5);
-    std::vector<double> ts, ms;
-    bool diverged = false;
-    try {
-      while (sim.time() < 3 * ref.period) {
-        sim.advance_to(sim.time() + 0.002);
-        ts.push_back(sim.time());
-        ms.push_back(mode2_moment(p, inner));
-      }
-    } catch (const DivergenceError& e) {
-      diverged = true;
-      ADD_FAILURE() << "R/l0 = " << R_l0 << ": " << e.what();
-    }
-    if (diverged) return;
-    const double w = 2 * M_PI / lamb;
-    const auto fit = fit_damped_oscillation(ts, ms, 0.5 * w, 1.5 * w);
-    const double err = (fit.period - lamb) / lamb;
+    const auto scene = test::scene_from(test::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in,
+                                                                  0.01, "csf_brackbill1992", "laplacian"));
+    const auto r = run_oscillating_drop(scene, ref.sigma);
+    ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
     std::printf("two-fluid oscillating drop R/l0 = %.0f (%d inner particles, R_eq = %.4f): period %.4f s (Lamb %.4f s), "
-                "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, count, R_eq, fit.period, lamb, 100 * err,
-                fit.damping, fit.residual);
-    EXPECT_LT(fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
-    EXPECT_GT(err, 0.0) << "R/l0 = " << R_l0;
-    EXPECT_LT(err, R_l0 < 10 ? 0.32 : 0.20) << "R/l0 = " << R_l0;
-    errors.push_back(err);
+                "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, r.inner_particles, r.R_eq, r.fit.period,
+                r.lamb, 100 * r.error, r.fit.damping, r.fit.residual);
+    EXPECT_LT(r.fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
+    EXPECT_GT(r.error, 0.0) << "R/l0 = " << R_l0;
+    EXPECT_LT(r.error, R_l0 < 10 ? 0.32 : 0.20) << "R/l0 = " << R_l0;
+    errors.push_back(r.error);
   }
   ASSERT_EQ(errors.size(), 2u);
   EXPECT_LT(errors[1], 0.75 * errors[0]) << "the period error must fall with resolution";
+}
+
+// The bubble scenes' own two-phase solver (scenes/bubble.json's solver block: the exact projection, interface-
+// smoothed densities, shifting, CHOLMOD) at their density ratio: a drop 1000 times denser than the fluid around it
+// (rho_in = 1, rho_out = 0.001, the same kinematic viscosity 0.01 in both, sigma = 1, R = 0.2, CSF), so that Lamb's
+// period takes both densities, (rho_in + rho_out). Measured (2026-12-24): +5.1 / +4.3 / +3.4 / +2.5 % at R/l0 =
+// 6 / 8 / 9 / 12, first order in l0/R towards 0 (e ~ 0.3 l0/R). The same solver at equal densities is +49-60 %
+// (its shifting and the MPS divergence's locking take the straining flow's energy in the heavy outer fluid:
+// docs/bubble.md, session 22), so this is the drop-in-gas half of the water/air interface, not a bubble's.
+TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
+  test::TensionRef ref;
+  for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
+    if (r.mode == 2) ref = r;
+  ASSERT_GT(ref.period, 0) << "reference row missing";
+  const double rho_out = 1e-3 * ref.rho_in, nu = 0.01;
+  const auto bubble_solver = test::load_repo_scene("scenes/bubble.json").json.at("solver");
+  ASSERT_EQ(bubble_solver.at("ppe_operator"), "projection");
+  std::vector<double> errors;
+  for (double R_l0 : {6.0, 9.0}) {
+    auto j = test::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in,
+                                       "csf_brackbill1992", "projection");
+    j["materials"]["outer"] = {{"density", rho_out}, {"viscosity", nu * rho_out}};
+    auto solver = bubble_solver;
+    solver["max_velocity"] = j["solver"]["max_velocity"];
+    solver["velocity_scale"] = j["solver"]["velocity_scale"];
+    j["solver"] = solver;
+    const auto r = run_oscillating_drop(test::scene_from(j), ref.sigma);
+    ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
+    std::printf("drop at density ratio 1000, bubble scene's solver, R/l0 = %.0f (%d inner particles): period %.4f s "
+                "(Lamb %.4f s with rho_in + rho_out), error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0,
+                r.inner_particles, r.fit.period, r.lamb, 100 * r.error, r.fit.damping, r.fit.residual);
+    EXPECT_LT(r.fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
+    EXPECT_LT(std::abs(r.error), 0.08) << "R/l0 = " << R_l0;
+    errors.push_back(r.error);
+  }
+  ASSERT_EQ(errors.size(), 2u);
+  EXPECT_LT(std::abs(errors[1]), 0.85 * std::abs(errors[0])) << "the period error must fall with resolution";
 }
 
 // A square drop (side 2R = 0.4, sigma = 1, rho = 1, viscosity 0.05) relaxes to a circle: the spread of the outer
