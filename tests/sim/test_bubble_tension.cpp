@@ -368,56 +368,8 @@ double mode2_moment(const mps::Particles<2>& p, int material = -1) {
   return m / n;
 }
 
-// Oscillating free 2D drop (R = 0.2, sigma = 1, rho = 1; reference row "Free 2D drop", mode 2: period 0.2294 s,
-// Lamb/Rayleigh omega^2 = n (n^2 - 1) sigma / (rho R^3)). Started round with the divergence-free straining flow
-// v = eps (x, -y), eps = 4/s, so the shape moment <x^2> - <y^2> goes as sin(omega t): its zero crossings after the
-// start are at T/2 and T. The period is taken from the first and third crossings (t = T/2 and 3T/2).
-TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
-  const auto ref = free_drop_ref(2);
-  // CSF only: the count model's free drop is not held by its tension (StaticDropLaplaceJump: -83..-95%), and its
-  // square drop breaks up (below); its measured mode-2 "period" (0.210 s) is not a capillary oscillation.
-  for (const std::string model : {"csf_brackbill1992"}) {
-    auto j = test::drop_json(0.025, ref.R, ref.sigma, ref.rho_in, 0.005, model);
-    auto scene = test::scene_from(j);
-    Simulation<2> sim(scene);
-    auto& p = sim.solver().particles();
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.type[i] == ParticleType::Fluid) p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
-    std::vector<double> crossings;
-    double prev = mode2_moment(p), t_prev = 0;
-    bool diverged = false;
-    try {
-      while (sim.time() < 2.2 * ref.period && crossings.size() < 3) {
-        sim.advance_to(sim.time() + 0.002);
-        const double m = mode2_moment(p);
-        // The moment starts at 0 and grows; a crossing is a sign change after the first 0.02 s.
-        if (sim.time() > 0.02 && (m > 0) != (prev > 0))
-          crossings.push_back(t_prev + (sim.time() - t_prev) * prev / (prev - m));
-        prev = m;
-        t_prev = sim.time();
-      }
-    } catch (const DivergenceError&) {
-      diverged = true;
-    }
-    ASSERT_FALSE(diverged) << model;
-    ASSERT_GE(crossings.size(), 3u) << model << ": no oscillation";
-    const double period = crossings[2] - crossings[0];
-    std::printf("oscillating drop %s: crossings at %.4f %.4f %.4f s, period %.4f s (Lamb %.4f s), error %+.1f%%\n",
-                model.c_str(), crossings[0], crossings[1], crossings[2], period, ref.period,
-                100 * (period - ref.period) / ref.period);
-    // Measured (2026-12-14): 0.3187 s, +39%. The CSF tension of this drop is 32% weak (StaticDropLaplaceJump at
-    // R/l0 = 8), which alone lengthens the period by 1/sqrt(0.68) = +21%; the tolerance (45%) holds the measured
-    // state, so a change that makes it worse fails. 2026-12-23, with CSF's conditioning guard (no force on
-    // ill-conditioned neighbourhoods): crossings 0.0945 / 0.1817 / 0.3427 s, 0.2482 s (+8.2%), but the half-periods
-    // are uneven (0.087 and 0.161 s): not a clean oscillation, so not taken as an improvement. 2026-12-24: crossings
-    // 0.0945 / 0.2708 / 0.3867 s, 0.2923 s (+27.4%), half-periods 0.176 and 0.116 s, as uneven.
-    EXPECT_GT(period, ref.period) << model;
-    EXPECT_LT(period, 1.45 * ref.period) << model;
-  }
-}
-
-// A drop of fluid "inner" oscillating in mode 2 inside fluid "outer" (a two_fluid_drop_json scene of tension
-// ref.sigma and drop radius ref.R): the inner fluid starts with the straining flow v = 4 (x, -y), and the moment
+// A drop of fluid `drop` oscillating in mode 2 inside fluid `around` (a two_fluid_drop_json scene), or free
+// (`around` empty: a drop_json scene, rho_out = 0): the drop's fluid starts with the straining flow v = 4 (x, -y), and the moment
 // <x^2> - <y^2> of its particles, sampled every 2 ms over 3 Lamb periods, is fitted with a damped sinusoid. The
 // reference period is Lamb's, omega^2 = 6 sigma / ((rho_in + rho_out) R^3), for the particle drop's own radius
 // sqrt(N l0^2 / pi) (within 2 % of R) and the scene's two densities.
@@ -428,9 +380,11 @@ struct DropOscillation {
   std::string diverged;  // the diagnosis, when the run diverged
 };
 
-DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma) {
-  const int inner = material_index(scene, "inner"), outer = material_index(scene, "outer");
-  const double rho_in = scene.materials[inner].density, rho_out = scene.materials[outer].density;
+DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma, const std::string& drop = "inner",
+                                     const std::string& around = "outer") {
+  const int inner = material_index(scene, drop);
+  const double rho_in = scene.materials[inner].density;
+  const double rho_out = around.empty() ? 0.0 : scene.materials[material_index(scene, around)].density;
   Simulation<2> sim(scene);
   auto& p = sim.solver().particles();
   DropOscillation r;
@@ -456,6 +410,38 @@ DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma) {
   r.fit = fit_damped_oscillation(ts, ms, 0.5 * w, 1.5 * w);
   r.error = (r.fit.period - r.lamb) / r.lamb;
   return r;
+}
+
+// Oscillating free 2D drop (R = 0.2, sigma = 1, rho = 1, viscosity 0.02; reference row "Free 2D drop", mode 2:
+// period 0.2294 s, Lamb/Rayleigh omega^2 = n (n^2 - 1) sigma / (rho R^3)), CSF with the MPS Laplacian PPE, R/l0 = 8,
+// started round with the divergence-free straining flow v = 4 (x, -y); the moment <x^2> - <y^2> is fitted with a
+// damped sinusoid over 3 periods (run_oscillating_drop). Besides the period, the fit's damping is checked against
+// the viscous decay of a free 2D drop's mode n, 2 n (n - 1) nu / R^2 (Lamb's dissipation method for the potential
+// flow r^n cos n theta: 1.93 /s for the particle drop's radius), and must be positive: an oscillation that grows is a failure.
+// Measured (2026-12-24): period +23.8 % (Lamb's for the particle drop's radius), damping 1.10 /s, fit residual
+// 0.054. The CSF tension of this drop is 32 % weak (StaticDropLaplaceJump at R/l0 = 8), which alone lengthens
+// the period by 1/sqrt(0.68) = +21 %. With the viscosity 0.005 this test used until 2026-12-24 (Oh 0.011) the
+// oscillation grows: the moment's second extremum is 3.5 times the first, particles leave at up to 8.6 m/s, and
+// the zero crossings it was timed by (+39 % on 2026-12-14, +27 % on 2026-12-24) were a growing, shedding drop's;
+// at 0.01 it still grows slowly (fit residual 0.26); from 0.02 (Oh 0.045) it is clean (docs/bubble.md, session 22).
+TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
+  const auto ref = free_drop_ref(2);
+  const double nu = 0.02;
+  // CSF only: the count model's free drop is not held by its tension (StaticDropLaplaceJump: -83..-95%), and its
+  // square drop breaks up (below); its measured mode-2 "period" (0.210 s) is not a capillary oscillation.
+  const auto scene =
+      test::scene_from(test::drop_json(ref.R / 8, ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in, "csf_brackbill1992"));
+  const auto r = run_oscillating_drop(scene, ref.sigma, "liquid", "");
+  ASSERT_TRUE(r.diverged.empty()) << r.diverged;
+  const double decay = 2 * 2 * (2 - 1) * nu / (r.R_eq * r.R_eq);
+  std::printf("free oscillating drop R/l0 = 8 (%d particles): period %.4f s (Lamb %.4f s), error %+.1f%%, damping "
+              "%.2f /s (viscous decay %.2f /s), fit residual %.3f\n", r.inner_particles, r.fit.period, r.lamb,
+              100 * r.error, r.fit.damping, decay, r.fit.residual);
+  EXPECT_LT(r.fit.residual, 0.15) << "not a clean oscillation";
+  EXPECT_GT(r.fit.damping, 0.25 * decay) << "the oscillation does not decay as viscosity makes it";
+  EXPECT_LT(r.fit.damping, 1.5 * decay);
+  EXPECT_GT(r.error, 0.0);
+  EXPECT_LT(r.error, 0.32);
 }
 
 // Oscillating 2D drop inside a second fluid of the same density (the reference row "PySPH oscillating_rod.py
