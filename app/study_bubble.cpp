@@ -24,6 +24,7 @@
 #include "sim/util/params.h"
 #include "sim/validation/bubble.h"
 #include "sim/validation/convergence.h"
+#include "sim/validation/oscillation.h"
 
 namespace fs = std::filesystem;
 
@@ -428,6 +429,94 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   std::printf("%s\n", summary.c_str());
 }
 
+
+// --oscillation: the mode-2 period of a drop against Lamb's with both densities, omega^2 = 6 sigma / ((rho_in +
+// rho_out) R^3), across the density ratio rho_in / rho_out = 1, 3, 10, 100, 1000 (--quick: 1 and 1000), for two
+// solvers: the MPS Laplacian PPE and the base scene's own solver block, each with the base scene's tension model.
+// The drop (validation::two_fluid_drop_json): R = 0.2, sigma = 1, rho_in = 1, the same kinematic viscosity 0.01 in
+// both fluids, a closed tank of half-width 2R, R/l0 = 8 (--quick: 5), started in the straining flow v = 4 (x, -y),
+// its shape moment fitted with a damped sinusoid over 3 Lamb periods. A run that diverges is reported as such; one
+// whose fit leaves a residual of 0.2 or more of the signal is "unclean" (not an oscillation of that period).
+// Writes <scene name>_oscillation.csv and .png (period error against the ratio, and against the stepping time).
+void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, const std::string& machine) {
+  const std::string name = base.value("name", std::string("bubble")) + "_oscillation";
+  const auto solver_it = base.find("solver");
+  const auto tension_it = base.find("surface_tension");
+  const std::string model = tension_it != base.end() && tension_it->is_object()
+                                ? tension_it->value("model", std::string("csf_brackbill1992"))
+                                : std::string("csf_brackbill1992");
+  const double R = 0.2, sigma = 1.0, rho_in = 1.0, nu = 0.01, R_l0 = quick ? 5 : 8;
+  const std::vector<double> ratios = quick ? std::vector<double>{1, 1000} : std::vector<double>{1, 3, 10, 100, 1000};
+  struct Run {
+    std::string solver, status;
+    double ratio = 0;
+    validation::DropOscillation r;
+  };
+  std::vector<Run> runs;
+  for (const std::string solver : {"laplacian", "scene"}) {
+    for (double ratio : ratios) {
+      const double rho_out = rho_in / ratio;
+      nlohmann::json j = validation::two_fluid_drop_json(R / R_l0, R, 2 * R, sigma, rho_in, nu * rho_in, rho_out,
+                                                         nu * rho_out, model, "laplacian");
+      if (solver == "scene") j = validation::with_solver(j, solver_it != base.end() ? *solver_it : nlohmann::json::object());
+      Run run{solver, "", ratio, {}};
+      run.r = validation::run_oscillating_drop(parse_scene(Params::from_json(j, name)), sigma);
+      run.status = !run.r.diverged.empty() ? "diverged" : run.r.fit.residual >= 0.2 ? "unclean" : "ok";
+      if (!run.r.diverged.empty())
+        std::fprintf(stderr, "oscillation %-9s ratio %-5g: diverged after %.1f s: %s\n", solver.c_str(), ratio,
+                     run.r.wall_seconds, run.r.diverged.c_str());
+      else
+        std::fprintf(stderr, "oscillation %-9s ratio %-5g: period %.4f s, Lamb %.4f s, error %+.1f %%, damping %.2f /s, "
+                     "residual %.3f, %.1f s (%s)\n", solver.c_str(), ratio, run.r.fit.period, run.r.lamb,
+                     100 * run.r.error, run.r.fit.damping, run.r.fit.residual, run.r.wall_seconds, run.status.c_str());
+      runs.push_back(std::move(run));
+    }
+  }
+  std::string csv = "solver,density_ratio,R_over_l0,drop_particles,period,lamb_period,error,damping,fit_residual,"
+                    "wall_seconds,status\n";
+  std::string dat[2];
+  for (const auto& run : runs) {
+    const auto& r = run.r;
+    // A diverged run has no period: its fit fields are left empty.
+    csv += run.status == "diverged"
+               ? fmt::format("{},{:g},{:g},{},,{:.5f},,,,{:.2f},{}\n", run.solver, run.ratio, R_l0, r.drop_particles,
+                             r.lamb, r.wall_seconds, run.status)
+               : fmt::format("{},{:g},{:g},{},{:.5f},{:.5f},{:.4f},{:.3f},{:.3f},{:.2f},{}\n", run.solver, run.ratio,
+                             R_l0, r.drop_particles, r.fit.period, r.lamb, r.error, r.fit.damping, r.fit.residual,
+                             r.wall_seconds, run.status);
+    if (run.status != "diverged")
+      dat[run.solver == "scene"] += fmt::format("{:g} {:.3f} {:.2f} {:.3f} {}\n", run.ratio, 100 * r.error,
+                                                r.wall_seconds, r.fit.residual, run.status == "ok" ? 7 : 6);
+  }
+  const std::string scene_label = gp_text(base.value("name", std::string("bubble")));
+  write_file_atomically(out / (name + ".csv"), csv);
+  write_file_atomically(out / (name + "_laplacian.dat"), dat[0].empty() ? std::string("# none\n") : dat[0]);
+  write_file_atomically(out / (name + "_scene.dat"), dat[1].empty() ? std::string("# none\n") : dat[1]);
+  // Clean fits as filled points joined by lines, unclean ones as open points (column 5: 7 or 6).
+  auto series = [&](const std::string& dat, int x, int lc, const std::string& title) {
+    return fmt::format("{0} using {1}:($5 == 7 ? $2 : 1/0) with {4} pt 7 ps 1.3 lw 2 lc {2} title \"{3}\", "
+                       "{0} using {1}:($5 == 6 ? $2 : 1/0) with points pt 6 ps 1.6 lc {2} notitle",
+                       gp_file(dat), x, lc, title, x == 1 ? "linespoints" : "points");
+  };
+  const std::string lap = "MPS Laplacian PPE", own = "the " + scene_label + " scene's solver";
+  const std::string gp = fmt::format(
+      "set terminal pngcairo size 1400,600 font ',10' noenhanced\n"
+      "set output {}\n"
+      "set multiplot layout 1,2 title \"mode-2 drop period vs Lamb with rho_in + rho_out (R/l0 = {:g}, {}){}\\n"
+      "open points: fit residual >= 0.2 (not a clean oscillation); diverged runs are not drawn\"\n"
+      "set grid\nset key top right\nset logscale x\nset xrange [0.5:2000]\n"
+      "set xlabel 'density ratio rho_in / rho_out (log)'\nset ylabel 'period error [%]'\n"
+      "plot {}, {}, 0 with lines lc 0 notitle\n"
+      "set xlabel 'stepping time [s] (log)'\nset xrange [*:*]\n"
+      "plot {}, {}, 0 with lines lc 0 notitle\n"
+      "unset multiplot\n",
+      gp_file(name + ".png"), R_l0, gp_text(model), machine_suffix(machine),
+      series(name + "_laplacian.dat", 1, 1, lap), series(name + "_scene.dat", 1, 2, own),
+      series(name + "_laplacian.dat", 3, 1, lap), series(name + "_scene.dat", 3, 2, own));
+  const bool drawn = draw_chart(out, name + ".gp", gp);
+  std::printf("study written to %s (%s.csv%s)\n", out.c_str(), name.c_str(),
+              drawn ? fmt::format(", {}.png", name).c_str() : "; the chart was not drawn");
+}
 }  // namespace
 
 void add_study_bubble(CLI::App& study, int& exit_code) {
@@ -442,6 +531,13 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
                   "observed orders (<scene name>_convergence.csv/.png)")
       ->check(CLI::Range(2, 5))
       ->excludes(cmd->get_option("--quick"))
+      ->excludes(cmd->get_option("--replot"));
+  auto osc = std::make_shared<bool>(false);
+  cmd->add_flag("--oscillation", *osc,
+                "instead of the matrix: a drop's mode-2 period against Lamb's with both densities, across density "
+                "ratios 1-1000, with the MPS Laplacian PPE and with the base scene's solver "
+                "(<scene name>_oscillation.csv/.png; with --quick: ratios 1 and 1000 at R/l0 = 5)")
+      ->excludes(conv)
       ->excludes(cmd->get_option("--replot"));
   cmd->add_option("--ensemble", cv->ensemble,
                   "convergence: runs per level at Courant numbers spread over +-5 % of the scene's; a level's values "
@@ -462,7 +558,7 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
   for (const char* name : {"--ensemble", "--until", "--interval", "--window", "--window-end", "--ref-max-rise",
                            "--ref-final-height", "--no-collins"})
     cmd->get_option(name)->needs(conv);
-  cmd->callback([o, cv, &exit_code]() {
+  cmd->callback([o, cv, osc, &exit_code]() {
     const auto limit = limit_threads(o->threads);
     if (!o->replot.empty()) {
       auto rows = read_csv(o->replot);  // with the fronts the study marked
@@ -472,6 +568,12 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
     }
     const Params base = Params::load_file(o->scene);
     const nlohmann::json& bj = base.raw();
+    if (*osc) {
+      ensure_writable_dir(o->out);
+      oscillation(bj, o->out, o->quick, o->machine);
+      exit_code = 0;
+      return;
+    }
     if (cv->levels > 0) {
       if (!(cv->t0 < cv->t1 && cv->t1 <= cv->until + 1e-12))
         throw InputError("--window", "", "the mean-rise window must satisfy window < window-end <= until");

@@ -2,6 +2,7 @@
 // a full run), and names the path when it cannot be one.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -218,6 +219,7 @@ TEST(CliStudy, BubbleOptionsOfAnotherModeAndBadSamplingAreUsageErrors) {
       {"--ensemble 3", "--ensemble requires --convergence"},
       {"--until 0.1", "--until requires --convergence"},
       {"--quick --convergence 2", "excludes"},
+      {"--oscillation --convergence 2", "excludes"},
       {"--convergence 2 --until 0.02 --interval 0.015 --window 0 --window-end 0.02", "must divide --until"},
       {"--convergence 2 --until 0.02 --interval 1e-5 --window 0 --window-end 0.02", "at least 0.001 s"},
       {"--convergence 2 --until 0.02 --interval 0.01 --window 0 --window-end 0.015", "at least two intervals"},
@@ -270,6 +272,39 @@ TEST(CliStudy, BubbleQuickWritesRowsStabilityAndReplots) {
             scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(lines_of(scratch.path() / "re" / "bubble_study_rise.dat"), 1);  // the broken-up run is not plotted
+}
+
+// --oscillation --quick: the mode-2 drop at density ratios 1 and 1000 (R/l0 = 5) with the MPS Laplacian PPE and
+// with bubble.json's solver: a row per run with Lamb's period for rho_in + rho_out, the Laplacian PPE's water/air
+// run reported as diverged (no period written), the scene's solver within 10 % of Lamb at ratio 1000 (measured
+// 2026-12-24: +2.5 %; +55.9 % at ratio 1, docs/bubble.md), and the chart.
+TEST(CliStudy, BubbleOscillationWritesRowsPerSolverAndRatio) {
+  ScratchDir scratch("mpsfx_test_study_");
+  const fs::path out = scratch.path() / "osc";
+  const RunResult r = study("bubble --oscillation --quick --threads 2 --scene " +
+                                (fs::path(MPSFX_SOURCE_DIR) / "scenes/bubble.json").string() + " -o " + out.string(),
+                            scratch.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream in(out / "bubble_oscillation.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 5u);
+  auto column = [](const std::string& l, int c) {
+    std::string rest = l;
+    for (int i = 0; i < c; ++i) rest = rest.substr(rest.find(',') + 1);
+    return rest.substr(0, rest.find(','));
+  };
+  EXPECT_EQ(lines[1].rfind("laplacian,1,5,", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[2].rfind("laplacian,1000,5,", 0), 0u) << lines[2];
+  EXPECT_EQ(column(lines[2], 10), "diverged") << lines[2];
+  EXPECT_EQ(column(lines[2], 4), "") << lines[2];
+  EXPECT_EQ(lines[4].rfind("scene,1000,5,", 0), 0u) << lines[4];
+  EXPECT_EQ(column(lines[4], 10), "ok") << lines[4];
+  // Lamb's period with both densities: 2 pi / sqrt(6 sigma / ((rho_in + rho_out) R_eq^3)), R_eq = sqrt(N l0^2 / pi).
+  const double N = std::stod(column(lines[4], 3)), R_eq = std::sqrt(N * 0.04 * 0.04 / M_PI);
+  EXPECT_NEAR(std::stod(column(lines[4], 5)), 2 * M_PI / std::sqrt(6.0 / (1.001 * R_eq * R_eq * R_eq)), 1e-4);
+  EXPECT_LT(std::abs(std::stod(column(lines[4], 6))), 0.1) << lines[4];
+  EXPECT_TRUE(fs::exists(out / "bubble_oscillation.png"));
 }
 
 // --convergence on Hysing's benchmark, two short levels (0.5 s at l0 = 0.05 and 0.035), an ensemble of two runs a

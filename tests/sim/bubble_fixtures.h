@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "scene_fixtures.h"
+#include "sim/validation/oscillation.h"
 
 namespace mpsfx::test {
 
@@ -73,35 +74,11 @@ inline nlohmann::json drop_json(double l0, double R, double sigma, double rho, d
               {"surface_tension", {{"model", model}, {"sigma", sigma}}}};
 }
 
-// A 2D drop of fluid "inner" (radius R at the origin) inside fluid "outer" filling a closed square tank
-// [-L, L]^2 (zero gravity, no free surface), both of density rho and viscosity mu, tension sigma between them. The
-// outer fluid carries the tension's colour ("liquid": outer), as walls do, so the walls meet the liquid and are no
-// interface. ppe: "laplacian" (the MPS Laplacian PPE, the single-fluid solver) or "projection" (the bubble scenes'
-// exact projection with the position correction and shifting).
+// A 2D drop of fluid "inner" (radius R at the origin) inside fluid "outer" of the same density rho and viscosity
+// mu in a closed square tank [-L, L]^2 (validation::two_fluid_drop_json).
 inline nlohmann::json two_fluid_drop_json(double l0, double R, double L, double sigma, double rho, double mu,
                                           const std::string& model, const std::string& ppe) {
-  using nlohmann::json;
-  const double u_cap = std::sqrt(sigma / (rho * R));
-  json solver = {{"pressure_source", "mixed"}, {"re_laplacian", 3.1}, {"max_velocity", 50.0 * u_cap},
-                 {"velocity_scale", u_cap}, {"ppe_operator", ppe}};
-  if (ppe == "projection") {
-    solver["shifting"] = 0.1;
-    solver["projection_density"] = "position";
-    solver["linear_solver"] = "cholmod";
-  }
-  return json{{"name", "two_fluid_drop"},
-              {"dimension", 2},
-              {"l0", l0},
-              {"gravity", {0.0, 0.0}},
-              {"domain", {{"min", {-L - 0.5 * L, -L - 0.5 * L}}, {"max", {L + 0.5 * L, L + 0.5 * L}}}},
-              {"time", {{"end", 1.0}, {"fps", 10}}},
-              {"materials", {{"outer", {{"density", rho}, {"viscosity", mu}}}, {"inner", {{"density", rho}, {"viscosity", mu}}}}},
-              {"fluid", json::array({json{{"material", "outer"}, {"box", {{"min", {-L, -L}}, {"max", {L, L}}}}},
-                                     json{{"material", "inner"}, {"sphere", {{"center", {0.0, 0.0}}, {"radius", R}}}}})},
-              {"walls", json::array({json{{"name", "box"}, {"shape", "tank"}, {"min", {-L, -L}}, {"max", {L, L}},
-                                          {"open_top", false}}})},
-              {"solver", solver},
-              {"surface_tension", {{"model", model}, {"sigma", sigma}, {"liquid", "outer"}}}};
+  return validation::two_fluid_drop_json(l0, R, L, sigma, rho, mu, rho, mu, model, ppe);
 }
 
 // Mean pressure of the fluid particles deeper than `depth` inside a drop centred at the origin of radius R.

@@ -1,7 +1,8 @@
 // The paper's bubble (scenes/bubble.json: water/air at their real densities, 756 + 60 particles) with and without
-// surface tension: with it the bubble rises near the speed of a 2D cap bubble, bursts at the free surface and about
-// half its gas leaves; without it the bubble stalls in pieces and its gas stays in the water. Every gas particle is
-// either still in the water or counted as escaped.
+// surface tension: with it the bubble rises near the speed of a 2D cap bubble, bursts at the free surface and two
+// thirds of its gas leaves; without it the bubble splits during the rise into pieces that rise more slowly, reach
+// the surface later, and let less of their gas out. Every gas particle is either still in the water or counted as
+// escaped.
 #include <cmath>
 #include <cstdio>
 
@@ -44,6 +45,7 @@ using namespace mpsfx;
 namespace {
 struct RiseSummary {
   double rise = 0, burst_time = 0, burst_height = 0;
+  double gas_rise = 0;  // of all the gas's centre of mass, 0.06-0.18 s (the largest cluster's jumps as it sheds)
   std::size_t min_largest = 60, escaped = 0;
   std::size_t min_largest_rise = 60;   // t <= 0.15 s: the rise, before the bubble reaches the surface
   std::size_t min_largest_burst = 60;  // until the burst (t < burst_time, t <= 0.2 s)
@@ -58,6 +60,7 @@ RiseSummary run_rise(const std::string& file, double courant) {
   EXPECT_FALSE(r.diverged) << file << " C = " << courant << ": " << r.diagnosis;
   RiseSummary s;
   s.rise = r.rise_velocity;
+  s.gas_rise = r.gas_rise_velocity;
   s.burst_time = r.burst_time;
   s.burst_height = r.burst_height;
   s.escaped = r.frames.empty() ? 0 : r.frames.back().escaped_total;
@@ -75,9 +78,9 @@ RiseSummary run_rise(const std::string& file, double courant) {
   }
   s.mean_clusters /= std::max(n, 1);
   s.mean_circularity /= std::max(n, 1);
-  std::printf("%s C = %.2f: rise %.4f m/s, burst %.3f s at %.4f m, escaped %zu; largest >= %zu (t <= 0.15 s), >= %zu "
+  std::printf("%s C = %.2f: rise %.4f m/s (all the gas %.4f), burst %.3f s at %.4f m, escaped %zu; largest >= %zu (t <= 0.15 s), >= %zu "
               "(until the burst), >= %zu (t <= 0.2 s); mean clusters %.2f, mean circularity %.3f; water n/n0 <= "
-              "%.4f\n", file.c_str(), courant, s.rise, s.burst_time, s.burst_height, s.escaped, s.min_largest_rise,
+              "%.4f\n", file.c_str(), courant, s.rise, s.gas_rise, s.burst_time, s.burst_height, s.escaped, s.min_largest_rise,
               s.min_largest_burst, s.min_largest, s.mean_clusters, s.mean_circularity, s.liquid_density_peak);
   // The water stays incompressible: its mean number density away from the surface. Measured 2026-12-23 (session 15):
   // peaks 1.004-1.006 in these nine runs (1.0065-1.013 with the rows fully closed; 1.042-1.049 before the closure;
@@ -140,13 +143,21 @@ TEST(BubbleRise, WithTensionItRisesAsOneBodyAndBurstsWithoutItBreaksUp) {
   const auto csf = run_ensemble("scenes/bubble.json",
                                 {.bursts = true, .leaves = true, .min_largest_rise = 36, .min_largest_burst = 36});
   const auto none = run_ensemble("scenes/bubble_no_tension.json", {.bursts = false, .leaves = false});
-  std::printf("ensemble means: CSF rise %.4f m/s, largest in the rise >= %.1f, clusters %.2f, escaped %.1f, burst %.3f "
-              "s; no tension %.4f, %.1f, %.2f, %.1f, %.3f s\n", csf.mean(&RiseSummary::rise), csf.mean_min_largest(),
+  std::printf("ensemble means: CSF rise %.4f m/s (all the gas %.4f), largest in the rise >= %.1f, clusters %.2f, "
+              "escaped %.1f, burst %.3f s; no tension %.4f (%.4f), %.1f, %.2f, %.1f, %.3f s\n",
+              csf.mean(&RiseSummary::rise), csf.mean(&RiseSummary::gas_rise), csf.mean_min_largest(),
               csf.mean(&RiseSummary::mean_clusters), csf.mean_escaped(), csf.mean(&RiseSummary::burst_time),
-              none.mean(&RiseSummary::rise), none.mean_min_largest(), none.mean(&RiseSummary::mean_clusters),
-              none.mean_escaped(), none.mean(&RiseSummary::burst_time));
-  // Collins' U is for the cap's radius of curvature, taken as the equivalent radius; measured +17 %.
-  EXPECT_NEAR(csf.mean(&RiseSummary::rise), U, 0.3 * U);
+              none.mean(&RiseSummary::rise), none.mean(&RiseSummary::gas_rise), none.mean_min_largest(),
+              none.mean(&RiseSummary::mean_clusters), none.mean_escaped(), none.mean(&RiseSummary::burst_time));
+  // Collins' U is for the cap's radius of curvature, taken as the equivalent radius. The rise is the centre of mass
+  // of all the gas: the largest cluster's centroid jumps up as the trailing gas sheds (+17 % for CSF), and for the
+  // untensioned bubble it follows whichever fragment is largest (measured 2026-12-24, helper-25's audit: all the gas
+  // 0.0987 / 0.1074 / 0.1046 m/s with CSF, mean -3.8 % of U, against the largest cluster's 0.126 / 0.122 / 0.131;
+  // without tension 0.57-0.68 U, and the largest cluster's 0.0115-0.144 m/s). Until 2026-12-24 the check was the
+  // largest cluster's mean within 30 %, which the untensioned scene passed too (-17 %).
+  EXPECT_NEAR(csf.mean(&RiseSummary::gas_rise), U, 0.1 * U);
+  for (const auto& r : csf.runs) EXPECT_GT(r.gas_rise, 0.85 * U);
+  for (const auto& r : none.runs) EXPECT_LT(r.gas_rise, 0.75 * U);  // its pieces rise more slowly
   for (const auto& r : none.runs) EXPECT_LE(r.min_largest_rise, 30u);  // split in the rise: 17-25 of 60
   for (const auto& r : none.runs) EXPECT_GE(r.mean_clusters, 3.0);      // in pieces: 3.4-6.3 clusters
   for (const auto& r : csf.runs) EXPECT_LE(r.mean_clusters, 7.0);       // a body and a few satellites: 4.6-5.9

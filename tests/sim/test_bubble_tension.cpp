@@ -15,6 +15,7 @@
 #include "sim/scene/interfaces.h"
 #include "sim/util/error.h"
 #include "sim/validation/bubble.h"
+#include "sim/validation/oscillation.h"
 
 using namespace mpsfx;
 
@@ -103,42 +104,6 @@ StaticDrop run_two_fluid_static_drop(const std::string& model, const std::string
   for (const auto& v : sim.solver().particles().v) r.vmax = std::max(r.vmax, v.norm());
   r.particles = sim.solver().particles().size();
   return r;
-}
-
-// Least-squares fit of m(t) = exp(-g t) (a sin(w t) + b cos(w t)) + c: a grid search in w (1500 values in
-// [w_lo, w_hi]) and g (0 to 10 /s), linear in a, b, c. Returns the damped period 2 pi / w, g, and the rms residual
-// relative to the rms signal.
-struct DampedFit {
-  double period = 0, damping = 0, residual = 1;
-};
-DampedFit fit_damped_oscillation(const std::vector<double>& t, const std::vector<double>& m, double w_lo,
-                                 double w_hi) {
-  DampedFit best;
-  double best_r = std::numeric_limits<double>::max(), signal = 0;
-  for (double v : m) signal += v * v;
-  for (int iw = 0; iw <= 1500; ++iw) {
-    const double w = w_lo + (w_hi - w_lo) * iw / 1500.0;
-    for (int ig = 0; ig <= 200; ++ig) {
-      const double g = 0.05 * ig;
-      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d b = Eigen::Vector3d::Zero();
-      for (std::size_t k = 0; k < t.size(); ++k) {
-        const double e = std::exp(-g * t[k]);
-        const Eigen::Vector3d f(e * std::sin(w * t[k]), e * std::cos(w * t[k]), 1.0);
-        A += f * f.transpose();
-        b += f * m[k];
-      }
-      const Eigen::Vector3d c = A.ldlt().solve(b);
-      double r = 0;
-      for (std::size_t k = 0; k < t.size(); ++k) {
-        const double e = std::exp(-g * t[k]);
-        const double f = e * (c[0] * std::sin(w * t[k]) + c[1] * std::cos(w * t[k])) + c[2];
-        r += (f - m[k]) * (f - m[k]);
-      }
-      if (r < best_r) { best_r = r; best = {2 * M_PI / w, g, std::sqrt(r / signal)}; }
-    }
-  }
-  return best;
 }
 
 }  // namespace
@@ -250,9 +215,9 @@ TEST(SurfaceTension, StaticDropLaplaceJump) {
 // Young-Laplace for a drop inside a second fluid of the same density (a closed tank, no free surface, zero
 // gravity): the colour jump is carried on both sides of the interface, as in a bubble, without the density ratio.
 // Three radii, R/l0 = 6 / 8 / 10, 0.4 s, averaged over 0.2-0.4 s. Measured (2026-12-18): CSF with the MPS Laplacian
-// PPE +5.4 / -1.2 / -1.6 %; with the exact projection (the bubble scenes' solver) CSF +0.0 / -3.3 / -4.5 %, the
-// count model +11.3 / +8.8 / +19.1 %, with spurious speeds of 0.52-0.62 m/s against CSF's 0.32-0.34 (capillary
-// speed 2-2.6 m/s); the count model's mean moves by several % with the averaging window and the tank's size.
+// PPE +5.4 / -1.2 / -1.6 %; with the exact projection (the bubble scenes' solver) CSF +0.0 / -3.3 / -4.5 % (-0.0 /
+// -3.6 / -4.1 % on 2026-12-24), the count model +11.3 / +8.8 / +19.1 %, with spurious speeds of 0.52-0.62 m/s
+// against CSF's 0.32-0.34 (capillary speed 2-2.6 m/s); the count model's mean moves by several % with the averaging window and the tank's size.
 // Without a second fluid CSF misses the jump by 21-47 % (the free drop above: the liquid carries only its half of
 // the colour jump) and at the water/air density ratio by up to 54 % (StaticBubbleLaplaceJump): with the jump carried
 // on both sides and one density, CSF holds it to 5 % and the count model to 20 %.
@@ -328,96 +293,51 @@ TEST(SurfaceTension, RadiusBeyondTheSolversWidensTheNeighbourLists) {
 // (19-21 Pa whatever R: not a Laplace jump); CSF -0.3 / -23.3 / -18.0 %. 2026-12-18 (corrected_bulk, open rows): nomura2001 -88.7 / -23.2 /
 // +50.1 %; CSF -2.1 / -17.3 / -32.7 %. Before (inverse-mass correction,
 // mixed_gamma 0.01, the water compressed by ~10 %): nomura2001 -61.3 / -22.8 / +20.8 %, CSF -9.4 / -46.0 / -54.3 %.
+// 2026-12-24 (the scenes' "position_uniform" correction at mixed_gamma 0.1 since session 15): nomura2001 +20.4 /
+// -45.0 / +9.8 % (25.04 / 9.10 / 13.32 Pa: not monotone in R, and its gas spreads to an rms radius of 1.37-1.62
+// R/sqrt 2 by 0.1 s); CSF -1.1 / -27.9 / -17.7 % (20.57 / 11.93 / 9.98 Pa), its gas compact (rms 0.94-1.09 R/sqrt 2;
+// helper-25's audit).
 // The window (0.03-0.1 s) is 0.5-2 capillary times and the jump at ratio 1000 takes ~10 to settle, and the count
 // model does not settle at all (docs/bubble.md; StaticBubbleLong for the settled CSF jump). The test holds what is
-// true: no divergence, a jump of the right sign and order (between 0.1 and 2 sigma/R), CSF within 40 %.
+// true: no divergence, a jump of the right sign and order (between 0.1 and 2 sigma/R); for CSF within 40 %, falling
+// as R grows, with the gas still a compact disc (rms radius within 15 % of R/sqrt 2). The count model's jump is not
+// a Laplace jump in this window (docs/bubble.md).
 TEST(SurfaceTension, StaticBubbleLaplaceJump) {
   for (const std::string model : {"nomura2001", "csf_brackbill1992"}) {
+    std::vector<double> jumps;
     for (double R_l0 : {3.5, 4.4, 6.0}) {
       auto j = test::load_repo_scene("scenes/bubble.json").json;
       j["surface_tension"]["model"] = model;
-      const auto r = validation::run_static_bubble(j, "static bubble", R_l0 * 0.001, {0.012, 0.016});
-      const double err = (r.dp - r.dp_exact) / r.dp_exact;
-      std::printf("static bubble %s R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%%s\n", model.c_str(),
-                  R_l0, r.dp, r.dp_exact, 100 * err, r.diverged ? " (diverged)" : "");
+      const double R = R_l0 * 0.001;
+      const auto r = validation::run_static_bubble(j, "static bubble", R, {0.012, 0.016});
+      const double err = (r.dp - r.dp_exact) / r.dp_exact, rms = r.gas_rms_radius / (R / std::sqrt(2.0));
+      std::printf("static bubble %s R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, error %+.1f%%, gas rms radius %.2f "
+                  "R/sqrt 2%s\n", model.c_str(), R_l0, r.dp, r.dp_exact, 100 * err, rms,
+                  r.diverged ? " (diverged)" : "");
       EXPECT_FALSE(r.diverged) << model << " R = " << R_l0;
       EXPECT_GT(r.dp, 0.1 * r.dp_exact) << model << " R = " << R_l0;
       EXPECT_LT(r.dp, 2.0 * r.dp_exact) << model << " R = " << R_l0;
       if (model == "csf_brackbill1992") {
         EXPECT_LT(std::abs(err), 0.4) << "R = " << R_l0;
+        EXPECT_LT(std::abs(rms - 1.0), 0.15) << "R = " << R_l0 << ": the gas is no longer a compact disc";
       }
+      jumps.push_back(r.dp);
+    }
+    if (model == "csf_brackbill1992") {
+      ASSERT_EQ(jumps.size(), 3u);
+      EXPECT_GT(jumps[0], jumps[1]);  // sigma / R falls as R grows
+      EXPECT_GT(jumps[1], jumps[2]);
     }
   }
-}
-
-// Second moment difference <x^2> - <y^2> of the fluid particles (of `material` only, when >= 0) about their
-// centroid: zero for a circle, the amplitude of the mode-2 shape oscillation otherwise.
-double mode2_moment(const mps::Particles<2>& p, int material = -1) {
-  auto in = [&](std::size_t i) { return p.type[i] == ParticleType::Fluid && (material < 0 || p.material[i] == material); };
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  int n = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (in(i)) { c += p.x[i]; ++n; }
-  c /= n;
-  double m = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (in(i)) {
-      const Eigen::Vector2d d = p.x[i] - c;
-      m += d.x() * d.x() - d.y() * d.y();
-    }
-  return m / n;
-}
-
-// A drop of fluid `drop` oscillating in mode 2 inside fluid `around` (a two_fluid_drop_json scene), or free
-// (`around` empty: a drop_json scene, rho_out = 0): the drop's fluid starts with the straining flow v = 4 (x, -y), and the moment
-// <x^2> - <y^2> of its particles, sampled every 2 ms over 3 Lamb periods, is fitted with a damped sinusoid. The
-// reference period is Lamb's, omega^2 = 6 sigma / ((rho_in + rho_out) R^3), for the particle drop's own radius
-// sqrt(N l0^2 / pi) (within 2 % of R) and the scene's two densities.
-struct DropOscillation {
-  int inner_particles = 0;
-  double R_eq = 0, lamb = 0, error = 0;
-  DampedFit fit;
-  std::string diverged;  // the diagnosis, when the run diverged
-};
-
-DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma, const std::string& drop = "inner",
-                                     const std::string& around = "outer") {
-  const int inner = material_index(scene, drop);
-  const double rho_in = scene.materials[inner].density;
-  const double rho_out = around.empty() ? 0.0 : scene.materials[material_index(scene, around)].density;
-  Simulation<2> sim(scene);
-  auto& p = sim.solver().particles();
-  DropOscillation r;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.type[i] == ParticleType::Fluid && p.material[i] == inner) {
-      p.v[i] = 4.0 * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
-      ++r.inner_particles;
-    }
-  r.R_eq = std::sqrt(r.inner_particles * scene.l0 * scene.l0 / M_PI);
-  r.lamb = 2 * M_PI / std::sqrt(6 * sigma / ((rho_in + rho_out) * std::pow(r.R_eq, 3)));
-  std::vector<double> ts, ms;
-  try {
-    while (sim.time() < 3 * r.lamb) {
-      sim.advance_to(sim.time() + 0.002);
-      ts.push_back(sim.time());
-      ms.push_back(mode2_moment(p, inner));
-    }
-  } catch (const DivergenceError& e) {
-    r.diverged = e.what();
-    return r;
-  }
-  const double w = 2 * M_PI / r.lamb;
-  r.fit = fit_damped_oscillation(ts, ms, 0.5 * w, 1.5 * w);
-  r.error = (r.fit.period - r.lamb) / r.lamb;
-  return r;
 }
 
 // Oscillating free 2D drop (R = 0.2, sigma = 1, rho = 1, viscosity 0.02; reference row "Free 2D drop", mode 2:
 // period 0.2294 s, Lamb/Rayleigh omega^2 = n (n^2 - 1) sigma / (rho R^3)), CSF with the MPS Laplacian PPE, R/l0 = 8,
 // started round with the divergence-free straining flow v = 4 (x, -y); the moment <x^2> - <y^2> is fitted with a
-// damped sinusoid over 3 periods (run_oscillating_drop). Besides the period, the fit's damping is checked against
-// the viscous decay of a free 2D drop's mode n, 2 n (n - 1) nu / R^2 (Lamb's dissipation method for the potential
-// flow r^n cos n theta: 1.93 /s for the particle drop's radius), and must be positive: an oscillation that grows is a failure.
+// damped sinusoid over 3 periods (validation::run_oscillating_drop). Besides the period, the fit's damping is
+// checked against the viscous decay of a free 2D drop's mode n, 2 n (n - 1) nu / R^2 (Lamb's dissipation method for
+// the potential flow r^n cos n theta: 1.93 /s for the particle drop's radius), and must be positive: an
+// oscillation that grows is a failure.
 // Measured (2026-12-24): period +23.8 % (Lamb's for the particle drop's radius), damping 1.10 /s, fit residual
 // 0.054. The CSF tension of this drop is 32 % weak (StaticDropLaplaceJump at R/l0 = 8), which alone lengthens
 // the period by 1/sqrt(0.68) = +21 %. With the viscosity 0.005 this test used until 2026-12-24 (Oh 0.011) the
@@ -431,11 +351,11 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
   // square drop breaks up (below); its measured mode-2 "period" (0.210 s) is not a capillary oscillation.
   const auto scene =
       test::scene_from(test::drop_json(ref.R / 8, ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in, "csf_brackbill1992"));
-  const auto r = run_oscillating_drop(scene, ref.sigma, "liquid", "");
+  const auto r = validation::run_oscillating_drop(scene, ref.sigma, "liquid", "");
   ASSERT_TRUE(r.diverged.empty()) << r.diverged;
   const double decay = 2 * 2 * (2 - 1) * nu / (r.R_eq * r.R_eq);
   std::printf("free oscillating drop R/l0 = 8 (%d particles): period %.4f s (Lamb %.4f s), error %+.1f%%, damping "
-              "%.2f /s (viscous decay %.2f /s), fit residual %.3f\n", r.inner_particles, r.fit.period, r.lamb,
+              "%.2f /s (viscous decay %.2f /s), fit residual %.3f\n", r.drop_particles, r.fit.period, r.lamb,
               100 * r.error, r.fit.damping, decay, r.fit.residual);
   EXPECT_LT(r.fit.residual, 0.15) << "not a clean oscillation";
   EXPECT_GT(r.fit.damping, 0.25 * decay) << "the oscillation does not decay as viscosity makes it";
@@ -447,13 +367,13 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
 // Oscillating 2D drop inside a second fluid of the same density (the reference row "PySPH oscillating_rod.py
 // (Morris 2000 style)": R = 0.2, sigma = 1, rho_in = rho_out = 1, mode 2: Lamb omega^2 = 6 sigma / ((rho_in + rho_out)
 // R^3), period 0.3245 s), CSF with the MPS Laplacian PPE, viscosity 0.01 in both, in a closed tank of half-width 2R
-// (run_oscillating_drop). Measured (2026-12-18): +25.0 % at R/l0 = 6, +20.0 % at 8, +15.7 % at 12 —
+// (validation::run_oscillating_drop). Measured (2026-12-18): +25.0 % at R/l0 = 6, +20.0 % at 8, +15.7 % at 12 —
 // first order in l0/R, e = 6.4 % + 1.1 l0/R, towards a limit near +6 % (the tank, half-width 2R, adds 2-3 % against
 // an unbounded outer fluid: +17.6 % at R/l0 = 8 with half-width 3R; a probe at R/l0 = 16 gave +11 % and diverged
 // after 0.8 s as its spurious currents grew, docs/bubble.md). The error is in the outer fluid's share: with the
 // inner fluid 3 and 10 times denser it is +8.5 % and +2.3 % at R/l0 = 8 (2026-12-24, docs/bubble.md). The free drop
-// of OscillatingDropMode2PeriodMatchesLamb is +27 % at R/l0 = 8 (+39 % when first measured), with uneven
-// half-periods: there the liquid carries only half the colour jump.
+// of OscillatingDropMode2PeriodMatchesLamb is +23.8 % at R/l0 = 8 (at its viscosity 0.02): there the liquid
+// carries only half the colour jump.
 TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
   test::TensionRef ref;
   for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
@@ -464,10 +384,10 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
   for (double R_l0 : {6.0, 12.0}) {
     const auto scene = test::scene_from(test::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in,
                                                                   0.01, "csf_brackbill1992", "laplacian"));
-    const auto r = run_oscillating_drop(scene, ref.sigma);
+    const auto r = validation::run_oscillating_drop(scene, ref.sigma);
     ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
     std::printf("two-fluid oscillating drop R/l0 = %.0f (%d inner particles, R_eq = %.4f): period %.4f s (Lamb %.4f s), "
-                "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, r.inner_particles, r.R_eq, r.fit.period,
+                "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, r.drop_particles, r.R_eq, r.fit.period,
                 r.lamb, 100 * r.error, r.fit.damping, r.fit.residual);
     EXPECT_LT(r.fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
     EXPECT_GT(r.error, 0.0) << "R/l0 = " << R_l0;
@@ -495,20 +415,24 @@ TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
   ASSERT_EQ(bubble_solver.at("ppe_operator"), "projection");
   std::vector<double> errors;
   for (double R_l0 : {6.0, 9.0}) {
-    auto j = test::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in,
-                                       "csf_brackbill1992", "projection");
-    j["materials"]["outer"] = {{"density", rho_out}, {"viscosity", nu * rho_out}};
-    auto solver = bubble_solver;
-    solver["max_velocity"] = j["solver"]["max_velocity"];
-    solver["velocity_scale"] = j["solver"]["velocity_scale"];
-    j["solver"] = solver;
-    const auto r = run_oscillating_drop(test::scene_from(j), ref.sigma);
+    const auto j = validation::with_solver(
+        validation::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in, rho_out,
+                                        nu * rho_out, "csf_brackbill1992", "projection"),
+        bubble_solver);
+    const auto r = validation::run_oscillating_drop(test::scene_from(j), ref.sigma);
     ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
     std::printf("drop at density ratio 1000, bubble scene's solver, R/l0 = %.0f (%d inner particles): period %.4f s "
-                "(Lamb %.4f s with rho_in + rho_out), error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0,
-                r.inner_particles, r.fit.period, r.lamb, 100 * r.error, r.fit.damping, r.fit.residual);
-    EXPECT_LT(r.fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
+                "(Lamb %.4f s with rho_in + rho_out), error %+.1f%%, damping %.2f /s (viscous %.2f /s), fit residual "
+                "%.3f\n", R_l0, r.drop_particles, r.fit.period, r.lamb, 100 * r.error, r.fit.damping,
+                4 * nu / (r.R_eq * r.R_eq), r.fit.residual);
+    // The fit's damping against the viscous decay of the drop's mode 2, 2 n (n - 1) nu / R^2 (the free drop's, as
+    // the outer fluid is a thousand times lighter): measured 2.20 / 1.80 /s against 1.01 / 0.99 /s, about twice
+    // (the projection's shifting and locking take energy from a straining flow: docs/bubble.md, session 22).
+    const double decay = 4 * nu / (r.R_eq * r.R_eq);
+    EXPECT_LT(r.fit.residual, 0.15) << "R/l0 = " << R_l0 << ": not a clean oscillation";
     EXPECT_LT(std::abs(r.error), 0.08) << "R/l0 = " << R_l0;
+    EXPECT_GT(r.fit.damping, 0.5 * decay) << "R/l0 = " << R_l0;
+    EXPECT_LT(r.fit.damping, 3.0 * decay) << "R/l0 = " << R_l0;
     errors.push_back(r.error);
   }
   ASSERT_EQ(errors.size(), 2u);
@@ -561,7 +485,8 @@ TEST(SurfaceTension, SquareDropRelaxesToACircle) {
     const double u_cap = std::sqrt(sigma / (1.0 * R));
     std::printf("square drop %s: radial spread %.4f -> %.4f, |v|max %.3g m/s (capillary speed %.3g)\n", model.c_str(),
                 s0, s1, vmax, u_cap);
-    // Measured: spread 0.1117 -> 0.0155, |v|max 0.201 m/s (capillary speed 2.24 m/s).
+    // Measured: spread 0.1117 -> 0.0155, |v|max 0.201 m/s (capillary speed 2.24 m/s); 2026-12-24: 0.1117 ->
+    // 0.0176, 0.244 m/s.
     EXPECT_LT(s1, 0.25 * s0) << model;
     EXPECT_LT(vmax, 0.2 * u_cap) << model;
   }
