@@ -432,7 +432,8 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
 
 // --oscillation: the mode-2 period of a drop against Lamb's with both densities, omega^2 = 6 sigma / ((rho_in +
 // rho_out) R^3), across the density ratio rho_in / rho_out = 1, 3, 10, 100, 1000 (--quick: 1 and 1000), for two
-// solvers: the MPS Laplacian PPE and the base scene's own solver block, each with the base scene's tension model.
+// solvers: the MPS Laplacian PPE and the base scene's own solver block, each with the base scene's tension model
+// (the count model's liquid is the drop, CSF's the fluid around it).
 // The drop (validation::two_fluid_drop_json): R = 0.2, sigma = 1, rho_in = 1, the same kinematic viscosity 0.01 in
 // both fluids, a closed tank of half-width 2R, R/l0 = 8 (--quick: 5), started in the straining flow v = 4 (x, -y),
 // its shape moment fitted with a damped sinusoid over 3 Lamb periods. A run that diverges is reported as such; one
@@ -458,7 +459,12 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
       const double rho_out = rho_in / ratio;
       nlohmann::json j = validation::two_fluid_drop_json(R / R_l0, R, 2 * R, sigma, rho_in, nu * rho_in, rho_out,
                                                          nu * rho_out, model, "laplacian");
-      if (solver == "scene") j = validation::with_solver(j, solver_it != base.end() ? *solver_it : nlohmann::json::object());
+      if (solver == "scene")
+        j = validation::with_solver(j, solver_it != base.end() ? *solver_it : nlohmann::json::object());
+      // The count model's force acts on its liquid's interface layer only, which must be the heavier fluid (the
+      // water of the bubble scenes): there the drop. CSF, density-scaled on both sides, keeps the outer fluid as
+      // its liquid colour, so that the walls (which count as liquid) meet no interface.
+      if (model == "nomura2001") j["surface_tension"]["liquid"] = "inner";
       Run run{solver, "", ratio, {}};
       run.r = validation::run_oscillating_drop(parse_scene(Params::from_json(j, name)), sigma);
       run.status = !run.r.diverged.empty() ? "diverged" : run.r.fit.residual >= 0.2 ? "unclean" : "ok";
@@ -466,8 +472,8 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
         std::fprintf(stderr, "oscillation %-9s ratio %-5g: diverged after %.1f s: %s\n", solver.c_str(), ratio,
                      run.r.wall_seconds, run.r.diverged.c_str());
       else
-        std::fprintf(stderr, "oscillation %-9s ratio %-5g: period %.4f s, Lamb %.4f s, error %+.1f %%, damping %.2f /s, "
-                     "residual %.3f, %.1f s (%s)\n", solver.c_str(), ratio, run.r.fit.period, run.r.lamb,
+        std::fprintf(stderr, "oscillation %-9s ratio %-5g: period %.4f s, Lamb %.4f s, error %+.1f %%, damping "
+                     "%.2f /s, residual %.3f, %.1f s (%s)\n", solver.c_str(), ratio, run.r.fit.period, run.r.lamb,
                      100 * run.r.error, run.r.fit.damping, run.r.fit.residual, run.r.wall_seconds, run.status.c_str());
       runs.push_back(std::move(run));
     }
