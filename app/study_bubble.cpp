@@ -436,8 +436,11 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
 // (the count model's liquid is the drop, CSF's the fluid around it).
 // The drop (validation::two_fluid_drop_json): R = 0.2, sigma = 1, rho_in = 1, the same kinematic viscosity 0.01 in
 // both fluids, a closed tank of half-width 2R, R/l0 = 8 (--quick: 5), started in the straining flow v = 4 (x, -y),
-// its shape moment fitted with a damped sinusoid over 3 Lamb periods. A run that diverges is reported as such; one
-// whose fit leaves a residual of 0.2 or more of the signal is "unclean" (not an oscillation of that period).
+// its shape moment fitted with a damped sinusoid over 3 Lamb periods. A run that diverges is reported as such (with
+// the simulated time), a fit whose period sits at an end of the search window [T/1.5, 2T] as "pinned", one that
+// leaves a residual of 0.15 or more of the signal as "unclean" (not an oscillation of that period; the tests'
+// threshold). undamped_error compares the fit's undamped period 2 pi / sqrt(w^2 + g^2) with Lamb's. Of the base
+// scene's tension block only the model is used.
 // Writes <scene name>_oscillation.csv and .png (period error against the ratio, and against the stepping time).
 void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, const std::string& machine) {
   const std::string name = base.value("name", std::string("bubble")) + "_oscillation";
@@ -446,7 +449,7 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
   const std::string model = tension_it != base.end() && tension_it->is_object()
                                 ? tension_it->value("model", std::string("csf_brackbill1992"))
                                 : std::string("csf_brackbill1992");
-  const double R = 0.2, sigma = 1.0, rho_in = 1.0, nu = 0.01, R_l0 = quick ? 5 : 8;
+  const double R = 0.2, sigma = 1.0, rho_in = 1.0, nu = 0.01, R_l0 = quick ? 5 : 8;  // sigma: the drop scene's
   const std::vector<double> ratios = quick ? std::vector<double>{1, 1000} : std::vector<double>{1, 3, 10, 100, 1000};
   struct Run {
     std::string solver, status;
@@ -466,11 +469,14 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
       // its liquid colour, so that the walls (which count as liquid) meet no interface.
       if (model == "nomura2001") j["surface_tension"]["liquid"] = "inner";
       Run run{solver, "", ratio, {}};
-      run.r = validation::run_oscillating_drop(parse_scene(Params::from_json(j, name)), sigma);
-      run.status = !run.r.diverged.empty() ? "diverged" : run.r.fit.residual >= 0.2 ? "unclean" : "ok";
+      run.r = validation::run_oscillating_drop(parse_scene(Params::from_json(j, name)));
+      run.status = !run.r.diverged.empty()         ? "diverged"
+                   : run.r.fit.pinned              ? "pinned"
+                   : !(run.r.fit.residual < 0.15) ? "unclean"
+                                                   : "ok";
       if (!run.r.diverged.empty())
-        std::fprintf(stderr, "oscillation %-9s ratio %-5g: diverged after %.1f s: %s\n", solver.c_str(), ratio,
-                     run.r.wall_seconds, run.r.diverged.c_str());
+        std::fprintf(stderr, "oscillation %-9s ratio %-5g: diverged at t = %.4g s (%.1f s of stepping): %s\n",
+                     solver.c_str(), ratio, run.r.diverged_at, run.r.wall_seconds, run.r.diverged.c_str());
       else
         std::fprintf(stderr, "oscillation %-9s ratio %-5g: period %.4f s, Lamb %.4f s, error %+.1f %%, damping "
                      "%.2f /s, residual %.3f, %.1f s (%s)\n", solver.c_str(), ratio, run.r.fit.period, run.r.lamb,
@@ -478,19 +484,20 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
       runs.push_back(std::move(run));
     }
   }
-  std::string csv = "solver,density_ratio,R_over_l0,drop_particles,period,lamb_period,error,damping,fit_residual,"
-                    "wall_seconds,status\n";
+  std::string csv = "solver,density_ratio,R_over_l0,drop_particles,period,lamb_period,error,undamped_error,damping,"
+                    "fit_residual,wall_seconds,diverged_at,status\n";
   std::string dat[2];
   for (const auto& run : runs) {
     const auto& r = run.r;
-    // A diverged run has no period: its fit fields are left empty.
+    // A diverged run has no period: its fit fields are left empty, and the simulated time it diverged at is given.
     csv += run.status == "diverged"
-               ? fmt::format("{},{:g},{:g},{},,{:.5f},,,,{:.2f},{}\n", run.solver, run.ratio, R_l0, r.drop_particles,
-                             r.lamb, r.wall_seconds, run.status)
-               : fmt::format("{},{:g},{:g},{},{:.5f},{:.5f},{:.4f},{:.3f},{:.3f},{:.2f},{}\n", run.solver, run.ratio,
-                             R_l0, r.drop_particles, r.fit.period, r.lamb, r.error, r.fit.damping, r.fit.residual,
-                             r.wall_seconds, run.status);
-    if (run.status != "diverged")
+               ? fmt::format("{},{:g},{:g},{},,{:.5f},,,,,{:.2f},{:.4g},{}\n", run.solver, run.ratio, R_l0,
+                             r.drop_particles, r.lamb, r.wall_seconds, r.diverged_at, run.status)
+               : fmt::format("{},{:g},{:g},{},{:.5f},{:.5f},{:.4f},{:.4f},{:.3f},{:.3f},{:.2f},,{}\n", run.solver,
+                             run.ratio, R_l0, r.drop_particles, r.fit.period, r.lamb, r.error, r.undamped_error,
+                             r.fit.damping, r.fit.residual, r.wall_seconds, run.status);
+    // Pinned fits (the best period at an end of the search window) have no period to draw.
+    if (run.status == "ok" || run.status == "unclean")
       dat[run.solver == "scene"] += fmt::format("{:g} {:.3f} {:.2f} {:.3f} {}\n", run.ratio, 100 * r.error,
                                                 r.wall_seconds, r.fit.residual, run.status == "ok" ? 7 : 6);
   }
@@ -509,7 +516,8 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
       "set terminal pngcairo size 1400,600 font ',10' noenhanced\n"
       "set output {}\n"
       "set multiplot layout 1,2 title \"mode-2 drop period vs Lamb with rho_in + rho_out (R/l0 = {:g}, {}){}\\n"
-      "open points: fit residual >= 0.2 (not a clean oscillation); diverged runs are not drawn\"\n"
+      "open points: fit residual >= 0.15 (not a clean oscillation); diverged runs and fits pinned at the window's "
+      "edge are not drawn\"\n"
       "set grid\nset key top right\nset logscale x\nset xrange [0.5:2000]\n"
       "set xlabel 'density ratio rho_in / rho_out (log)'\nset ylabel 'period error [%]'\n"
       "plot {}, {}, 0 with lines lc 0 notitle\n"

@@ -1,6 +1,6 @@
 set terminal pngcairo size 1400,600 font ',10' noenhanced
 set output 'bubble_oscillation.png'
-set multiplot layout 1,2 title "mode-2 drop period vs Lamb with rho_in + rho_out (R/l0 = 8, csf_brackbill1992)\nopen points: fit residual >= 0.2 (not a clean oscillation); diverged runs are not drawn"
+set multiplot layout 1,2 title "mode-2 drop period vs Lamb with rho_in + rho_out (R/l0 = 8, csf_brackbill1992)\nopen points: fit residual >= 0.15 (not a clean oscillation); diverged runs and fits pinned at the window's edge are not drawn"
 set grid
 set key top right
 set logscale x

@@ -19,34 +19,49 @@ double lamb_period_2d(int n, double sigma, double R, double rho_in, double rho_o
 
 DampedFit fit_damped_oscillation(const std::vector<double>& t, const std::vector<double>& m, double w_lo,
                                  double w_hi) {
+  constexpr int kW = 1500, kG = 200;
   DampedFit best;
-  double best_r = std::numeric_limits<double>::max(), signal = 0;
+  double signal = 0;
   for (double v : m) signal += v * v;
-  for (int iw = 0; iw <= 1500; ++iw) {
-    const double w = w_lo + (w_hi - w_lo) * iw / 1500.0;
-    for (int ig = 0; ig <= 200; ++ig) {
-      const double g = 0.05 * ig;
+  if (t.empty() || t.size() != m.size() || !(signal > 0)) return best;
+  const std::size_t n = t.size();
+  // exp(-g t) for every g of the grid once; sin and cos once per w.
+  std::vector<double> decay((kG + 1) * n), sn(n), cs(n);
+  for (int ig = 0; ig <= kG; ++ig)
+    for (std::size_t k = 0; k < n; ++k) decay[ig * n + k] = std::exp(-0.05 * ig * t[k]);
+  double best_r = std::numeric_limits<double>::max();
+  int best_w = -1;
+  for (int iw = 0; iw <= kW; ++iw) {
+    const double w = w_lo + (w_hi - w_lo) * iw / double(kW);
+    for (std::size_t k = 0; k < n; ++k) {
+      sn[k] = std::sin(w * t[k]);
+      cs[k] = std::cos(w * t[k]);
+    }
+    for (int ig = 0; ig <= kG; ++ig) {
+      const double* e = &decay[ig * n];
       Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
       Eigen::Vector3d b = Eigen::Vector3d::Zero();
-      for (std::size_t k = 0; k < t.size(); ++k) {
-        const double e = std::exp(-g * t[k]);
-        const Eigen::Vector3d f(e * std::sin(w * t[k]), e * std::cos(w * t[k]), 1.0);
+      for (std::size_t k = 0; k < n; ++k) {
+        const Eigen::Vector3d f(e[k] * sn[k], e[k] * cs[k], 1.0);
         A += f * f.transpose();
         b += f * m[k];
       }
       const Eigen::Vector3d c = A.ldlt().solve(b);
       double r = 0;
-      for (std::size_t k = 0; k < t.size(); ++k) {
-        const double e = std::exp(-g * t[k]);
-        const double f = e * (c[0] * std::sin(w * t[k]) + c[1] * std::cos(w * t[k])) + c[2];
+      for (std::size_t k = 0; k < n; ++k) {
+        const double f = e[k] * (c[0] * sn[k] + c[1] * cs[k]) + c[2];
         r += (f - m[k]) * (f - m[k]);
       }
       if (r < best_r) {
         best_r = r;
-        best = {2 * std::numbers::pi / w, g, std::sqrt(r / signal)};
+        best_w = iw;
+        const double g = 0.05 * ig;
+        best = {2 * std::numbers::pi / w, g, std::sqrt(r / signal), 2 * std::numbers::pi / std::sqrt(w * w + g * g),
+                false};
       }
     }
   }
+  best.pinned = best_w == 0 || best_w == kW;
   return best;
 }
 
@@ -108,12 +123,15 @@ nlohmann::json with_solver(nlohmann::json drop, const nlohmann::json& solver) {
   return drop;
 }
 
-DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma, const std::string& drop,
-                                     const std::string& around, double eps) {
+DropOscillation run_oscillating_drop(const SceneSpec& scene, const std::string& drop, const std::string& around,
+                                     double eps) {
   const int inner = material_index(scene, drop);
   if (inner < 0 || (!around.empty() && material_index(scene, around) < 0))
     throw std::invalid_argument("run_oscillating_drop: the scene has no material \"" + (inner < 0 ? drop : around) +
                                 "\"");
+  const double sigma = scene.surface_tension.sigma;
+  if (!(sigma > 0) || !std::isfinite(sigma))
+    throw std::invalid_argument("run_oscillating_drop: the scene's surface tension must be positive");
   const double rho_in = scene.materials[inner].density;
   const double rho_out = around.empty() ? 0.0 : scene.materials[material_index(scene, around)].density;
   Simulation<2> sim(scene);
@@ -124,6 +142,7 @@ DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma, const
       p.v[i] = eps * Eigen::Vector2d(p.x[i].x(), -p.x[i].y());
       ++r.drop_particles;
     }
+  if (r.drop_particles == 0) throw std::invalid_argument("run_oscillating_drop: no particles of \"" + drop + "\"");
   r.R_eq = std::sqrt(r.drop_particles * scene.l0 * scene.l0 / std::numbers::pi);
   r.lamb = lamb_period_2d(2, sigma, r.R_eq, rho_in, rho_out);
   std::vector<double> ts, ms;
@@ -135,11 +154,13 @@ DropOscillation run_oscillating_drop(const SceneSpec& scene, double sigma, const
     }
   } catch (const DivergenceError& e) {
     r.diverged = e.what();
+    r.diverged_at = sim.time();
     return r;
   }
   const double w = 2 * std::numbers::pi / r.lamb;
   r.fit = fit_damped_oscillation(ts, ms, 0.5 * w, 1.5 * w);
   r.error = (r.fit.period - r.lamb) / r.lamb;
+  r.undamped_error = (r.fit.undamped_period - r.lamb) / r.lamb;
   return r;
 }
 

@@ -338,8 +338,8 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
 // checked against the viscous decay of a free 2D drop's mode n, 2 n (n - 1) nu / R^2 (Lamb's dissipation method for
 // the potential flow r^n cos n theta: 1.93 /s for the particle drop's radius), and must be positive: an
 // oscillation that grows is a failure.
-// Measured (2026-12-24): period +23.8 % (Lamb's for the particle drop's radius), damping 1.10 /s, fit residual
-// 0.054. The CSF tension of this drop is 32 % weak (StaticDropLaplaceJump at R/l0 = 8), which alone lengthens
+// Measured (2026-12-24): period +23.8 % (Lamb's for the particle drop's radius), damping 1.10 /s (0.57 of the
+// viscous decay), fit residual 0.054. The CSF tension of this drop is 32 % weak (StaticDropLaplaceJump at R/l0 = 8), which alone lengthens
 // the period by 1/sqrt(0.68) = +21 %. With the viscosity 0.005 this test used until 2026-12-24 (Oh 0.011) the
 // oscillation grows: the moment's second extremum is 3.5 times the first, particles leave at up to 8.6 m/s, and
 // the zero crossings it was timed by (+39 % on 2026-12-14, +27 % on 2026-12-24) were a growing, shedding drop's;
@@ -351,15 +351,17 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
   // square drop breaks up (below); its measured mode-2 "period" (0.210 s) is not a capillary oscillation.
   const auto scene =
       test::scene_from(test::drop_json(ref.R / 8, ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in, "csf_brackbill1992"));
-  const auto r = validation::run_oscillating_drop(scene, ref.sigma, "liquid", "");
+  const auto r = validation::run_oscillating_drop(scene, "liquid", "");
   ASSERT_TRUE(r.diverged.empty()) << r.diverged;
   const double decay = 2 * 2 * (2 - 1) * nu / (r.R_eq * r.R_eq);
   std::printf("free oscillating drop R/l0 = 8 (%d particles): period %.4f s (Lamb %.4f s), error %+.1f%%, damping "
               "%.2f /s (viscous decay %.2f /s), fit residual %.3f\n", r.drop_particles, r.fit.period, r.lamb,
               100 * r.error, r.fit.damping, decay, r.fit.residual);
   EXPECT_LT(r.fit.residual, 0.15) << "not a clean oscillation";
-  EXPECT_GT(r.fit.damping, 0.25 * decay) << "the oscillation does not decay as viscosity makes it";
-  EXPECT_LT(r.fit.damping, 1.5 * decay);
+  // Measured 0.57 of the decay: the MPS viscosity of the free drop's outer rows, which see neighbours on one side
+  // only, dissipates less than the continuum's (not separated further).
+  EXPECT_GT(r.fit.damping, 0.4 * decay) << "the oscillation does not decay as viscosity makes it";
+  EXPECT_LT(r.fit.damping, 1.2 * decay);
   EXPECT_GT(r.error, 0.0);
   EXPECT_LT(r.error, 0.32);
 }
@@ -384,7 +386,7 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
   for (double R_l0 : {6.0, 12.0}) {
     const auto scene = test::scene_from(test::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in,
                                                                   0.01, "csf_brackbill1992", "laplacian"));
-    const auto r = validation::run_oscillating_drop(scene, ref.sigma);
+    const auto r = validation::run_oscillating_drop(scene);
     ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
     std::printf("two-fluid oscillating drop R/l0 = %.0f (%d inner particles, R_eq = %.4f): period %.4f s (Lamb %.4f s), "
                 "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, r.drop_particles, r.R_eq, r.fit.period,
@@ -401,8 +403,10 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
 // The bubble scenes' own two-phase solver (scenes/bubble.json's solver block: the exact projection, interface-
 // smoothed densities, shifting, CHOLMOD) at their density ratio: a drop 1000 times denser than the fluid around it
 // (rho_in = 1, rho_out = 0.001, the same kinematic viscosity 0.01 in both, sigma = 1, R = 0.2, CSF), so that Lamb's
-// period takes both densities, (rho_in + rho_out). Measured (2026-12-24): +5.1 / +4.3 / +3.4 / +2.5 % at R/l0 =
-// 6 / 8 / 9 / 12, first order in l0/R towards 0 (e ~ 0.3 l0/R). The same solver at equal densities is +49-60 %
+// period takes both densities, (rho_in + rho_out). Measured (2026-12-24): +2.5 / +5.1 / +4.3 / +3.4 / +2.5 % at
+// R/l0 = 5 / 6 / 8 / 9 / 12 against Lamb's period for the particle drop's radius sqrt(N l0^2 / pi), which moves
+// by +-1 % with how the lattice samples the disc (against the nominal R: +4.4 % at 6, +3.9 % at 9): within 5 %, with
+// no trend that resolution shows (helper-26's review). The same solver at equal densities is +49-60 %
 // (its shifting and the MPS divergence's locking take the straining flow's energy in the heavy outer fluid:
 // docs/bubble.md, session 22), so this is the drop-in-gas half of the water/air interface, not a bubble's.
 TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
@@ -413,13 +417,12 @@ TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
   const double rho_out = 1e-3 * ref.rho_in, nu = 0.01;
   const auto bubble_solver = test::load_repo_scene("scenes/bubble.json").json.at("solver");
   ASSERT_EQ(bubble_solver.at("ppe_operator"), "projection");
-  std::vector<double> errors;
   for (double R_l0 : {6.0, 9.0}) {
     const auto j = validation::with_solver(
         validation::two_fluid_drop_json(ref.R / R_l0, ref.R, 2 * ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in, rho_out,
                                         nu * rho_out, "csf_brackbill1992", "projection"),
         bubble_solver);
-    const auto r = validation::run_oscillating_drop(test::scene_from(j), ref.sigma);
+    const auto r = validation::run_oscillating_drop(test::scene_from(j));
     ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
     std::printf("drop at density ratio 1000, bubble scene's solver, R/l0 = %.0f (%d inner particles): period %.4f s "
                 "(Lamb %.4f s with rho_in + rho_out), error %+.1f%%, damping %.2f /s (viscous %.2f /s), fit residual "
@@ -433,10 +436,7 @@ TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
     EXPECT_LT(std::abs(r.error), 0.08) << "R/l0 = " << R_l0;
     EXPECT_GT(r.fit.damping, 0.5 * decay) << "R/l0 = " << R_l0;
     EXPECT_LT(r.fit.damping, 3.0 * decay) << "R/l0 = " << R_l0;
-    errors.push_back(r.error);
   }
-  ASSERT_EQ(errors.size(), 2u);
-  EXPECT_LT(std::abs(errors[1]), 0.85 * std::abs(errors[0])) << "the period error must fall with resolution";
 }
 
 // A square drop (side 2R = 0.4, sigma = 1, rho = 1, viscosity 0.05) relaxes to a circle: the spread of the outer
