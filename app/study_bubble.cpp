@@ -429,7 +429,6 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
   std::printf("%s\n", summary.c_str());
 }
 
-
 // --oscillation: the mode-2 period of a drop against Lamb's with both densities, omega^2 = 6 sigma / ((rho_in +
 // rho_out) R^3), across the density ratio rho_in / rho_out = 1, 3, 10, 100, 1000 (--quick: 1 and 1000), for two
 // solvers: the MPS Laplacian PPE and the base scene's own solver block, each with the base scene's tension model
@@ -442,8 +441,9 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
 // threshold). undamped_error compares the fit's undamped period 2 pi / sqrt(w^2 + g^2) with Lamb's. Of the base
 // scene's tension block only the model is used.
 // Writes <scene name>_oscillation.csv and .png (period error against the ratio, and against the stepping time).
-void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, const std::string& machine) {
-  const std::string name = base.value("name", std::string("bubble")) + "_oscillation";
+void oscillation(const nlohmann::json& base, const std::string& scene_name, const fs::path& out, bool quick,
+                 const std::string& machine) {
+  const std::string name = scene_name + "_oscillation";
   const auto solver_it = base.find("solver");
   const auto tension_it = base.find("surface_tension");
   const std::string model = tension_it != base.end() && tension_it->is_object()
@@ -501,7 +501,7 @@ void oscillation(const nlohmann::json& base, const fs::path& out, bool quick, co
       dat[run.solver == "scene"] += fmt::format("{:g} {:.3f} {:.2f} {:.3f} {}\n", run.ratio, 100 * r.error,
                                                 r.wall_seconds, r.fit.residual, run.status == "ok" ? 7 : 6);
   }
-  const std::string scene_label = gp_text(base.value("name", std::string("bubble")));
+  const std::string scene_label = gp_text(scene_name);
   write_file_atomically(out / (name + ".csv"), csv);
   write_file_atomically(out / (name + "_laplacian.dat"), dat[0].empty() ? std::string("# none\n") : dat[0]);
   write_file_atomically(out / (name + "_scene.dat"), dat[1].empty() ? std::string("# none\n") : dat[1]);
@@ -583,8 +583,11 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
     const Params base = Params::load_file(o->scene);
     const nlohmann::json& bj = base.raw();
     if (*osc) {
+      // The base scene parsed whole: its errors name the file and field, and its name (in the output's file names)
+      // is checked.
+      const SceneSpec spec = parse_scene(base);
       ensure_writable_dir(o->out);
-      oscillation(bj, o->out, o->quick, o->machine);
+      oscillation(bj, spec.name, o->out, o->quick, o->machine);
       exit_code = 0;
       return;
     }

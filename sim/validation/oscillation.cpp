@@ -129,7 +129,7 @@ DropOscillation run_oscillating_drop(const SceneSpec& scene, const std::string& 
   if (inner < 0 || (!around.empty() && material_index(scene, around) < 0))
     throw std::invalid_argument("run_oscillating_drop: the scene has no material \"" + (inner < 0 ? drop : around) +
                                 "\"");
-  const double sigma = scene.surface_tension.sigma;
+  const double sigma = scene.surface_tension.model == "none" ? 0.0 : scene.surface_tension.sigma;
   if (!(sigma > 0) || !std::isfinite(sigma))
     throw std::invalid_argument("run_oscillating_drop: the scene's surface tension must be positive");
   const double rho_in = scene.materials[inner].density;

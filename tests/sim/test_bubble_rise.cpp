@@ -78,10 +78,11 @@ RiseSummary run_rise(const std::string& file, double courant) {
   }
   s.mean_clusters /= std::max(n, 1);
   s.mean_circularity /= std::max(n, 1);
-  std::printf("%s C = %.2f: rise %.4f m/s (all the gas %.4f), burst %.3f s at %.4f m, escaped %zu; largest >= %zu (t <= 0.15 s), >= %zu "
-              "(until the burst), >= %zu (t <= 0.2 s); mean clusters %.2f, mean circularity %.3f; water n/n0 <= "
-              "%.4f\n", file.c_str(), courant, s.rise, s.gas_rise, s.burst_time, s.burst_height, s.escaped, s.min_largest_rise,
-              s.min_largest_burst, s.min_largest, s.mean_clusters, s.mean_circularity, s.liquid_density_peak);
+  std::printf("%s C = %.2f: rise %.4f m/s (all the gas %.4f), burst %.3f s at %.4f m, escaped %zu; largest >= %zu "
+              "(t <= 0.15 s), >= %zu (until the burst), >= %zu (t <= 0.2 s); mean clusters %.2f, mean circularity "
+              "%.3f; water n/n0 <= %.4f\n", file.c_str(), courant, s.rise, s.gas_rise, s.burst_time, s.burst_height,
+              s.escaped, s.min_largest_rise, s.min_largest_burst, s.min_largest, s.mean_clusters, s.mean_circularity,
+              s.liquid_density_peak);
   // The water stays incompressible: its mean number density away from the surface. Measured 2026-12-23 (session 15):
   // peaks 1.004-1.006 in these nine runs (1.0065-1.013 with the rows fully closed; 1.042-1.049 before the closure;
   // with the inverse-mass displacement and 0.01, the scenes until 2026-12-18, 1.11-1.16: docs/bubble.md).

@@ -4,6 +4,7 @@
 // capillary time-step limit.
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 
@@ -329,6 +330,34 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
       EXPECT_GT(jumps[1], jumps[2]);
     }
   }
+}
+
+// The damped-sinusoid fit the oscillation tests and `study bubble --oscillation` use (validation::
+// fit_damped_oscillation): a synthetic m = exp(-1.5 t) sin(20 t) + 1e-3, sampled every 2 ms over 1 s, is recovered
+// to the grid's resolution; a window that does not hold the frequency gives a fit pinned at its edge; an empty or
+// zero series is no fit (residual 1). Lamb's 2D period matches the reference CSV's free-drop row, and a drop scene
+// without its materials or tension is refused.
+TEST(OscillationFit, RecoversADampedSineAndFlagsWhatIsNoFit) {
+  std::vector<double> t, m;
+  for (int k = 1; k <= 500; ++k) {
+    t.push_back(0.002 * k);
+    m.push_back(std::exp(-1.5 * t.back()) * std::sin(20 * t.back()) + 1e-3);
+  }
+  const auto f = validation::fit_damped_oscillation(t, m, 10, 30);
+  EXPECT_NEAR(f.period, 2 * M_PI / 20, 2 * M_PI / 20 * 1e-3);
+  EXPECT_NEAR(f.damping, 1.5, 1e-9);
+  EXPECT_LT(f.residual, 1e-3);
+  EXPECT_FALSE(f.pinned);
+  EXPECT_NEAR(f.undamped_period, 2 * M_PI / std::sqrt(400 + 2.25), 2e-4);
+  EXPECT_TRUE(validation::fit_damped_oscillation(t, m, 25, 40).pinned);
+  EXPECT_EQ(validation::fit_damped_oscillation({}, {}, 10, 30).residual, 1.0);
+  EXPECT_EQ(validation::fit_damped_oscillation(t, std::vector<double>(t.size(), 0.0), 10, 30).residual, 1.0);
+  const auto ref = free_drop_ref(2);
+  EXPECT_NEAR(validation::lamb_period_2d(2, ref.sigma, ref.R, ref.rho_in, ref.rho_out), ref.period, 1e-4);
+  auto j = test::drop_json(0.025, 0.2, 1.0, 1.0, 0.02, "csf_brackbill1992");
+  EXPECT_THROW(validation::run_oscillating_drop(test::scene_from(j)), std::invalid_argument);  // no "inner"
+  j["surface_tension"]["model"] = "none";  // no tension: no Lamb period to compare with
+  EXPECT_THROW(validation::run_oscillating_drop(test::scene_from(j), "liquid", ""), std::invalid_argument);
 }
 
 // Oscillating free 2D drop (R = 0.2, sigma = 1, rho = 1, viscosity 0.02; reference row "Free 2D drop", mode 2:
