@@ -420,7 +420,7 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
     std::printf("two-fluid oscillating drop R/l0 = %.0f (%d inner particles, R_eq = %.4f): period %.4f s (Lamb %.4f s), "
                 "error %+.1f%%, damping %.2f /s, fit residual %.3f\n", R_l0, r.drop_particles, r.R_eq, r.fit.period,
                 r.lamb, 100 * r.error, r.fit.damping, r.fit.residual);
-    EXPECT_LT(r.fit.residual, 0.2) << "R/l0 = " << R_l0 << ": not a clean oscillation";
+    EXPECT_LT(r.fit.residual, 0.1) << "R/l0 = " << R_l0 << ": not a clean oscillation";  // measured 0.043 at both
     EXPECT_GT(r.error, 0.0) << "R/l0 = " << R_l0;
     EXPECT_LT(r.error, R_l0 < 10 ? 0.32 : 0.20) << "R/l0 = " << R_l0;
     errors.push_back(r.error);
