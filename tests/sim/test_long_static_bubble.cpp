@@ -7,7 +7,8 @@
 // from the solver's 2.1 l0 to it). Measured (2026-12-18, session 12, with the scenes' uniform density correction
 // at mixed_gamma 0.1): -31.7 / -2.2 / -9.2 % for R = 3.5 / 4.4 / 6 l0. With the inverse-mass correction at 0.01
 // (the scenes until then): -12.5 / -2.1 / +0.5 %, and -5.3 / -33.2 / -64.1 % with the scene's own r_st = 2.1 l0
-// (docs/bubble.md). Tolerance 20 % for each radius (35 % for the smallest until session 15).
+// (docs/bubble.md). Tolerance 12 % for each radius since 2026-12-24 (remeasured +3.0 / -6.5 / -6.8 %; 20 % before,
+// 35 % for the smallest until session 15).
 // Since 2026-12-23 the scenes close the projection's rows (projection_closure "zero_sum"). Fully closed
 // (projection_closure_fraction 1) the settled jump in this closed tank was far too low: -73.9 / -67.8 / -58.2 % (the
 // same without shifting, -74.8 % at R = 4.4; the velocity source diverges), because the gas spreads into the water
@@ -42,7 +43,7 @@ validation::StaticBubbleOptions settled() {
 
 TEST(StaticBubbleLong, SettledLaplaceJumpForThreeRadii) {
   const auto opt = settled();
-  for (const auto& [R_l0, tolerance] : {std::pair{3.5, 0.2}, std::pair{4.4, 0.2}, std::pair{6.0, 0.2}}) {
+  for (const auto& [R_l0, tolerance] : {std::pair{3.5, 0.12}, std::pair{4.4, 0.12}, std::pair{6.0, 0.12}}) {
     auto j = test::load_repo_scene("scenes/bubble.json").json;
     ASSERT_EQ(j["surface_tension"]["model"], "csf_brackbill1992");
     ASSERT_EQ(j["solver"]["projection_closure"], "zero_sum");
