@@ -78,3 +78,24 @@ TEST(HysingRisingBubble, CorrectedProjectionRisesAtTheBenchmarkSpeed) {
   EXPECT_LT(std::abs(v[2] - v_ref) / v_ref, 0.15);
   EXPECT_LT(std::abs(y[2] - y_ref) / y_ref, 0.11);
 }
+
+// The water/air scenes' own solver block (scenes/bubble.json's, read from the scene: the exact projection with the
+// MPS divergence, rows closed but for a tenth on the interface's pairs, the "position_uniform" correction, shifting,
+// CHOLMOD) on the same benchmark at R = 5 l0, the only rise reference those settings are checked against in ctest
+// (scenes/rising_bubble_hysing_projection.json, in the study, holds the earlier fully closed form). Measured
+// (2026-12-24, helper-25's probe): largest rise velocity 0.2216 (-8.3 %), height at t = 3 1.0030 (-7.2 %); one run,
+// and single runs scatter by ~4 % (above), hence 12 % and 11 %.
+TEST(HysingRisingBubble, TheWaterAirScenesSolverRisesNearTheBenchmark) {
+  const double v_ref = 0.2417, y_ref = 1.0813;
+  auto j = test::load_repo_scene("scenes/rising_bubble_hysing.json").json;
+  j["solver"] = test::load_repo_scene("scenes/bubble.json").json.at("solver");
+  ASSERT_EQ(j["solver"]["ppe_operator"], "projection");
+  const auto r = validation::run_bubble_rise(test::scene_from(j), 3.0, 0.05, 0.5, 3.0);
+  ASSERT_FALSE(r.diverged) << r.diagnosis;
+  std::printf("Hysing test case 1, bubble.json's solver: largest rise velocity %.4f (%+.1f%%), height at t = 3 %.4f "
+              "(%+.1f%%), %ld steps\n", r.max_rise_velocity, 100 * (r.max_rise_velocity - v_ref) / v_ref,
+              r.final_gas_height, 100 * (r.final_gas_height - y_ref) / y_ref, r.steps);
+  EXPECT_EQ(r.frames.back().gas_particles, r.frames.front().gas_particles);
+  EXPECT_LT(std::abs(r.max_rise_velocity - v_ref) / v_ref, 0.12);
+  EXPECT_LT(std::abs(r.final_gas_height - y_ref) / y_ref, 0.11);
+}
