@@ -20,6 +20,13 @@ namespace {
 
 RunResult study(const std::string& args, const fs::path& scratch) { return run_mpsfx("study " + args, scratch); }
 
+// Field c (0-based) of a CSV line without quoted fields.
+std::string column(const std::string& l, int c) {
+  std::string rest = l;
+  for (int i = 0; i < c; ++i) rest = rest.substr(rest.find(',') + 1);
+  return rest.substr(0, rest.find(','));
+}
+
 // Rows of a study CSV (header excluded) and those whose `diverged` column (0-based index `col`) is 0.
 std::pair<int, int> csv_rows(const fs::path& csv, int col) {
   std::ifstream in(csv);
@@ -289,11 +296,6 @@ TEST(CliStudy, BubbleOscillationWritesRowsPerSolverAndRatio) {
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   ASSERT_EQ(lines.size(), 5u);
-  auto column = [](const std::string& l, int c) {
-    std::string rest = l;
-    for (int i = 0; i < c; ++i) rest = rest.substr(rest.find(',') + 1);
-    return rest.substr(0, rest.find(','));
-  };
   EXPECT_EQ(lines[1].rfind("laplacian,1,5,", 0), 0u) << lines[1];
   EXPECT_EQ(lines[2].rfind("laplacian,1000,5,", 0), 0u) << lines[2];
   // A diverged run (the Laplacian PPE's at water/air, measured) has no period and says when it diverged.
@@ -332,11 +334,6 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   EXPECT_NE(lines[3].find("no observed order (fewer than three resolutions)"), std::string::npos) << lines[3];
   EXPECT_TRUE(fs::exists(out / "rising_bubble_hysing_convergence.png"));
   // members (15th column) and the standard errors after it; two different runs a level scatter (se > 0).
-  auto column = [](const std::string& l, int c) {
-    std::string rest = l;
-    for (int i = 0; i < c; ++i) rest = rest.substr(rest.find(',') + 1);
-    return rest.substr(0, rest.find(','));
-  };
   EXPECT_EQ(column(lines[1], 14), "2") << lines[1];
   EXPECT_GT(std::stod(column(lines[1], 15)), 0.0) << lines[1];
   std::ifstream members_in(out / "rising_bubble_hysing_convergence_members.csv");

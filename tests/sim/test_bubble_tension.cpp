@@ -22,6 +22,19 @@ using namespace mpsfx;
 
 namespace {
 
+// The reference drop in a second fluid of the same density ("PySPH oscillating_rod.py (Morris 2000 style)": R =
+// 0.2, sigma = 1, rho_in = rho_out = 1), mode 2 (period 0.3245 s).
+test::TensionRef oscillating_rod_ref() {
+  for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
+    if (r.mode == 2) return r;
+  ADD_FAILURE() << "reference row missing";
+  return {};
+}
+
+// The viscous decay rate of a free 2D drop's mode n, 2 n (n - 1) nu / R^2 (Lamb's dissipation method for the
+// potential flow r^n cos n theta).
+double viscous_decay_2d(int n, double nu, double R) { return 2.0 * n * (n - 1) * nu / (R * R); }
+
 // The reference free 2D drop: R = 0.2, sigma = 1, rho = 1 (Laplace jump 5 Pa, mode-2 period 0.2294 s).
 test::TensionRef free_drop_ref(int mode) {
   for (const auto& r : test::tension_refs("Free 2D drop"))
@@ -382,7 +395,7 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
       test::scene_from(test::drop_json(ref.R / 8, ref.R, ref.sigma, ref.rho_in, nu * ref.rho_in, "csf_brackbill1992"));
   const auto r = validation::run_oscillating_drop(scene, "liquid", "");
   ASSERT_TRUE(r.diverged.empty()) << r.diverged;
-  const double decay = 2 * 2 * (2 - 1) * nu / (r.R_eq * r.R_eq);
+  const double decay = viscous_decay_2d(2, nu, r.R_eq);
   std::printf("free oscillating drop R/l0 = 8 (%d particles): period %.4f s (Lamb %.4f s), error %+.1f%%, damping "
               "%.2f /s (viscous decay %.2f /s), fit residual %.3f\n", r.drop_particles, r.fit.period, r.lamb,
               100 * r.error, r.fit.damping, decay, r.fit.residual);
@@ -406,9 +419,7 @@ TEST(SurfaceTension, OscillatingDropMode2PeriodMatchesLamb) {
 // of OscillatingDropMode2PeriodMatchesLamb is +23.8 % at R/l0 = 8 (at its viscosity 0.02): there the liquid
 // carries only half the colour jump.
 TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
-  test::TensionRef ref;
-  for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
-    if (r.mode == 2) ref = r;
+  const test::TensionRef ref = oscillating_rod_ref();
   ASSERT_GT(ref.period, 0) << "reference row missing";
   EXPECT_NEAR(ref.period, 2 * M_PI / std::sqrt(6 * ref.sigma / ((ref.rho_in + ref.rho_out) * std::pow(ref.R, 3))), 1e-4);
   std::vector<double> errors;
@@ -439,9 +450,7 @@ TEST(SurfaceTension, TwoFluidOscillatingDropPeriodConvergesToLamb) {
 // (its shifting and the MPS divergence's locking take the straining flow's energy in the heavy outer fluid:
 // docs/bubble.md, session 22), so this is the drop-in-gas half of the water/air interface, not a bubble's.
 TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
-  test::TensionRef ref;
-  for (const auto& r : test::tension_refs("PySPH oscillating_rod.py"))
-    if (r.mode == 2) ref = r;
+  const test::TensionRef ref = oscillating_rod_ref();
   ASSERT_GT(ref.period, 0) << "reference row missing";
   const double rho_out = 1e-3 * ref.rho_in, nu = 0.01;
   const auto bubble_solver = test::load_repo_scene("scenes/bubble.json").json.at("solver");
@@ -453,14 +462,14 @@ TEST(SurfaceTension, OscillatingDropAtTheBubbleScenesDensityRatioMatchesLamb) {
         bubble_solver);
     const auto r = validation::run_oscillating_drop(test::scene_from(j));
     ASSERT_TRUE(r.diverged.empty()) << "R/l0 = " << R_l0 << ": " << r.diverged;
-    std::printf("drop at density ratio 1000, bubble scene's solver, R/l0 = %.0f (%d inner particles): period %.4f s "
-                "(Lamb %.4f s with rho_in + rho_out), error %+.1f%%, damping %.2f /s (viscous %.2f /s), fit residual "
-                "%.3f\n", R_l0, r.drop_particles, r.fit.period, r.lamb, 100 * r.error, r.fit.damping,
-                4 * nu / (r.R_eq * r.R_eq), r.fit.residual);
     // The fit's damping against the viscous decay of the drop's mode 2, 2 n (n - 1) nu / R^2 (the free drop's, as
     // the outer fluid is a thousand times lighter): measured 2.20 / 1.80 /s against 1.01 / 0.99 /s, about twice
     // (the projection's shifting and locking take energy from a straining flow: docs/bubble.md, session 22).
-    const double decay = 4 * nu / (r.R_eq * r.R_eq);
+    const double decay = viscous_decay_2d(2, nu, r.R_eq);
+    std::printf("drop at density ratio 1000, bubble scene's solver, R/l0 = %.0f (%d inner particles): period %.4f s "
+                "(Lamb %.4f s with rho_in + rho_out), error %+.1f%%, damping %.2f /s (viscous %.2f /s), fit residual "
+                "%.3f\n", R_l0, r.drop_particles, r.fit.period, r.lamb, 100 * r.error, r.fit.damping, decay,
+                r.fit.residual);
     EXPECT_LT(r.fit.residual, 0.15) << "R/l0 = " << R_l0 << ": not a clean oscillation";
     EXPECT_LT(std::abs(r.error), 0.08) << "R/l0 = " << R_l0;
     EXPECT_GT(r.fit.damping, 0.5 * decay) << "R/l0 = " << R_l0;
