@@ -122,8 +122,18 @@ double curvature_from_fraction(int dim, double re, double fraction) {
 // gradient of n_st (towards more particles, into the fluid). The force sigma kappa delta n acts on interface
 // particles of the liquid; delta = c / l0, where c makes the tension on one particle layer balance the MPS pressure
 // gradient of a jump of sigma kappa across it (c = g_flat for a free surface, where the particle is Dirichlet
-// p = 0 and sees its neighbours from one side only; times rho_i / rho_ij at a liquid-gas interface, whose
-// pressure gradient uses the pair density, two_phase.h). Which particles count:
+// p = 0 and sees its neighbours from one side only). At a liquid-gas interface (interface_layers):
+//  - "both" (the default since 2026-12-24): the first layers of the liquid and of the other fluid move with one
+//    acceleration, the one layer's force shared in proportion to their densities (c = g_flat rho_i / (rho_i +
+//    rho_other); the gas layer takes the mean acceleration of the liquid interface particles within 1.5 l0), as
+//    Brackbill's density-scaled CSF gives both phases one acceleration. The jump's pressure gradient pushes both
+//    layers apart; with the force on the liquid alone nothing held the gas layer, and a static water/air bubble's
+//    gas spread through the water (rms radius 1.8-3.6 R/sqrt 2 by 1 s in the closed tank) with no settled jump.
+//    Sharing it, the gas stays compact (1.0-1.3) and the settled jump is -20 % of sigma/R at r_st = 3.1 l0 for
+//    R = 3.5-6 l0 (StaticBubbleLong); at a density ratio 1 it is within 17 % (TwoFluidStaticDropProjection);
+//  - "liquid": the liquid's layer alone, c = g_flat rho_i / rho_ij with the PPE's pair density (two_phase.h),
+//    balancing the jump's pressure gradient on that layer.
+// Which particles count:
 //  - atmosphere interface (free-surface liquid, few particles of any kind around): n_st counts liquid, gas and walls, so over a water
 //    screen the air below counts as fluid and the force on the screen faces into it;
 //  - liquid-gas interface (liquid with a gas particle within 1.5 l0: the first liquid layer): n_st counts liquid
@@ -224,16 +234,40 @@ void SurfaceTension_Nomura2001<D>::accelerate(const ForceContext<D>& ctx, std::v
       kappa[i] = s / cnt;
     });
 
+  const bool both = s_.interface_layers == SurfaceTensionSettings::InterfaceLayers::Both;
   parallel_over(n, [&](std::size_t i) {
     if (!state_.kind[i] || normal[i].squaredNorm() == 0.0) return;
     const double rho_i = density_[p.material[i]];
     double c = g_flat_;
-    if (state_.kind[i] == 2 && s_.pair_mean_density) c *= rho_i / pair_density(rho_i, rho_other[i], rho_i);
+    if (state_.kind[i] == 2 && both) c *= rho_i / (rho_i + rho_other[i]);
+    else if (state_.kind[i] == 2 && s_.pair_mean_density) c *= rho_i / pair_density(rho_i, rho_other[i], rho_i);
     const Vec a = (s_.sigma * kappa[i] * c / (rho_i * l0_)) * normal[i];
     acc[i] += a;
     state_.kappa[i] = kappa[i];
     state_.force[i] = to3<D>(a);
   });
+  if (!both) return;
+  // The other fluid's first layer moves with the liquid's: the mean acceleration of the liquid-gas interface
+  // particles within 1.5 l0. Two passes, so that the result does not depend on the order of the particles.
+  std::vector<Vec> other(n, Vec::Zero());
+  parallel_over(n, [&](std::size_t i) {
+    if (!fluid(i) || !listed(i) || is_liquid_[p.material[i]]) return;
+    Vec s = Vec::Zero();
+    int cnt = 0;
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const auto j = nl.index[k];
+      if (state_.kind[j] != 2 || (p.x[j] - p.x[i]).squaredNorm() >= layer2) continue;
+      s += state_.force[j].template head<D>();
+      cnt += 1;
+    }
+    if (cnt > 0) other[i] = s / cnt;
+  });
+  for (std::size_t i = 0; i < n; ++i) {
+    if (other[i].squaredNorm() == 0.0) continue;
+    acc[i] += other[i];
+    state_.kind[i] = 3;
+    state_.force[i] = to3<D>(other[i]);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------------------------

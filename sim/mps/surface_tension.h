@@ -27,6 +27,10 @@ struct SurfaceTensionSettings {
   double surface_threshold = 0.97;       // beta: atmosphere interface where n < beta n0 (the solver's test)
   double re_gradient = 2.1;              // the solver's pressure-gradient radius, l0 (for the delta scale)
   bool pair_mean_density = true;         // the PPE's density weighting (solver ppe_density), for the delta scale
+  // nomura2001 at a liquid-gas interface: the first layers of both fluids carry the force, at one acceleration
+  // (Both), or the liquid's first layer alone (Liquid, before 2026-12-24). surface_tension.cpp says why.
+  enum class InterfaceLayers { Both, Liquid };
+  InterfaceLayers interface_layers = InterfaceLayers::Both;
 };
 
 std::string surface_tension_model_name(SurfaceTensionSettings::Model m);  // "none", "nomura2001", ...
@@ -40,7 +44,8 @@ double curvature_from_fraction(int dim, double re, double fraction);
 // Per-particle diagnostics of the last accelerate() (indexed like the particles then), for tests and the cache.
 struct InterfaceState {
   std::vector<double> kappa;   // 1/m, 0 off the interface
-  std::vector<char> kind;      // 0 none, 1 atmosphere interface (free surface), 2 liquid-gas interface
+  std::vector<char> kind;      // 0 none, 1 atmosphere interface (free surface), 2 liquid-gas interface (the liquid),
+                               // 3 the other fluid's first layer there (nomura2001, interface_layers both)
   std::vector<Eigen::Vector3d> force;  // acceleration added, m/s^2 (z = 0 in 2D)
 };
 

@@ -56,6 +56,9 @@ void read_interfaces(const Params& root, SceneSpec& s) {
   if (t.model != "none" && t.radius > re_max) s.solver.list_radius = std::max(s.solver.list_radius, t.radius);
   t.dt_factor = st.number("dt_factor", 0.5, Range{0.0, 100.0, true, false});
   t.smooth_curvature = st.boolean("smooth_curvature", true);
+  if (st.has("interface_layers") && t.model != "nomura2001")
+    st.fail("interface_layers", fmt::format("applies to the count model \"nomura2001\" only (the model is \"{}\")", t.model));
+  t.interface_layers = st.choice("interface_layers", "both", {"both", "liquid"});
   st.finish();
 
   auto& b = s.bubble;
@@ -88,6 +91,8 @@ mps::SurfaceTensionSettings surface_tension_settings(const SceneSpec& s) {
   o.radius = t.radius;
   o.dt_factor = t.dt_factor;
   o.smooth_curvature = t.smooth_curvature;
+  o.interface_layers = t.interface_layers == "liquid" ? mps::SurfaceTensionSettings::InterfaceLayers::Liquid
+                                                      : mps::SurfaceTensionSettings::InterfaceLayers::Both;
   o.surface_threshold = s.solver.surface_threshold;
   o.re_gradient = s.solver.re_gradient;
   o.pair_mean_density = s.solver.ppe_density == mps::SolverSettings::PpeDensity::PairMean;

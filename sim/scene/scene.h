@@ -52,6 +52,7 @@ struct SurfaceTensionSpec {
   double radius = 0.0;         // l0 units
   double dt_factor = 0.5;
   bool smooth_curvature = true;
+  std::string interface_layers = "both";  // nomura2001 only: "both" or "liquid"
 };
 
 // "bubble" block: gas/liquid roles, water screen and rupture (sim/mps/water_screen.h), per-frame metrics CSV.

@@ -32,7 +32,8 @@ using namespace mpsfx;
 //   no tension               largest >= 17 / 24 / 25 in the rise; clusters 4.3 / 3.4 / 6.3; burst 0.254 / 0.229 /
 //                            0.203 s, when a piece reaches the surface; escaped 9 / 23 / 19
 //   count model (nomura)     largest >= 26 / 18 / 31 in the rise, clusters 12.6 / 13.2 / 9.5, rise 0.137 / 0.092 /
-//                            0.127, burst 0.179 / 0.223 / 0.196 s, escaped 29 / 16 / 36
+//                            0.127, burst 0.179 / 0.223 / 0.196 s, escaped 29 / 16 / 36 (the force on the water's
+//                            layer alone; with both layers since session 23: CountModelHolds... below)
 // With tension the bubble rises as a cap that sheds a few gas particles from its trailing edges and keeps more than
 // two thirds of its gas in one body until it bursts at the surface; without tension a water jet from below splits it
 // at 0.06-0.09 s into pieces that rise on their own and reach the surface later. With the rows fully closed
@@ -53,8 +54,10 @@ struct RiseSummary {
   double liquid_density_peak = 0;  // the water's largest mean n/n0 away from its free surface
 };
 
-RiseSummary run_rise(const std::string& file, double courant) {
+// patch: a JSON merge patch on the scene (RFC 7386).
+RiseSummary run_rise(const std::string& file, double courant, const nlohmann::json& patch) {
   auto scene = test::load_repo_scene(file);
+  scene.json.merge_patch(patch);
   scene.json["solver"]["courant"] = courant;
   const auto r = validation::run_bubble_rise(test::scene_from(scene.json, file), 0.3);
   EXPECT_FALSE(r.diverged) << file << " C = " << courant << ": " << r.diagnosis;
@@ -117,11 +120,11 @@ struct Expect {
   std::size_t min_largest_burst = 0;  // in every run, until the burst
 };
 
-Ensemble run_ensemble(const std::string& file, const Expect& x) {
+Ensemble run_ensemble(const std::string& file, const Expect& x, const nlohmann::json& patch = nlohmann::json::object()) {
   const double R = 0.001 * std::sqrt(60.0 / M_PI);
   Ensemble e;
   for (double c : {0.19, 0.20, 0.21}) {
-    e.runs.push_back(run_rise(file, c));
+    e.runs.push_back(run_rise(file, c, patch));
     const auto& s = e.runs.back();
     if (x.bursts) {
       // Bursts once the bubble has reached the surface (34 mm; the bubble's top within about its radius of it).
@@ -171,9 +174,25 @@ TEST(BubbleRise, WithTensionItRisesAsOneBodyAndBurstsWithoutItBreaksUp) {
   EXPECT_LT(none.mean_escaped(), 0.6 * csf.mean_escaped());  // measured 17.0 against 42.7
 }
 
-// The paper's count model bursts at the surface like CSF but sheds more: measured 9.5-13.2 clusters on average
-// before 0.2 s (mean 11.8) against CSF's 4.6-5.9.
-TEST(BubbleRise, CountModelBurstsAtTheSurfaceAndShedsMoreThanCsf) {
-  const auto nomura = run_ensemble("scenes/bubble_nomura.json", {.bursts = true, .leaves = false});
-  EXPECT_GE(nomura.mean(&RiseSummary::mean_clusters), 7.0);
+// The paper's count model bursts at the surface and, with the force shared by the first layers of water and air
+// (surface_tension.interface_layers "both", the default since 2026-12-24), holds the bubble together as CSF does;
+// with the water's layer alone (the count model until then) the air's layer was pushed off into the water by the
+// Laplace jump's pressure gradient and the bubble shed (surface_tension.cpp). Measured 2026-12-24 (session 23),
+// Courant 0.19 / 0.20 / 0.21: both layers largest >= 41 / 32 / 44 in the rise and 35 / 32 / 41 until the burst,
+// clusters 3.86 / 4.90 / 4.24, all the gas rising at 0.1004 / 0.0796 / 0.0971 m/s (mean -14 % of Collins' U),
+// burst 0.192 / 0.190 / 0.205 s at 28.4-30.2 mm; the liquid's layer alone (bit for bit the count model before)
+// largest >= 26 / 18 / 31 in the rise, clusters 12.62 / 13.19 / 9.48, the gas at 0.0789 / 0.0573 / 0.0855 m/s.
+TEST(BubbleRise, CountModelHoldsTheBubbleTogetherWhenBothInterfaceLayersCarryTheForce) {
+  const double U = validation::collins_rise_velocity(9.81, 0.001 * std::sqrt(60.0 / M_PI));
+  const auto both = run_ensemble("scenes/bubble_nomura.json",
+                                 {.bursts = true, .leaves = false, .min_largest_rise = 28, .min_largest_burst = 28});
+  const auto liquid = run_ensemble("scenes/bubble_nomura.json", {.bursts = true, .leaves = false},
+                                   {{"surface_tension", {{"interface_layers", "liquid"}}}});
+  std::printf("count model: both layers clusters %.2f, largest in the rise >= %.1f; the liquid's layer alone %.2f, "
+              ">= %.1f\n", both.mean(&RiseSummary::mean_clusters), both.mean_min_largest(),
+              liquid.mean(&RiseSummary::mean_clusters), liquid.mean_min_largest());
+  for (const auto& r : both.runs) EXPECT_LE(r.mean_clusters, 7.0);  // as CSF: a body and a few satellites
+  EXPECT_NEAR(both.mean(&RiseSummary::gas_rise), U, 0.2 * U);
+  EXPECT_GE(liquid.mean(&RiseSummary::mean_clusters), 7.0);          // it sheds
+  EXPECT_LT(both.mean(&RiseSummary::mean_clusters), 0.5 * liquid.mean(&RiseSummary::mean_clusters));
 }

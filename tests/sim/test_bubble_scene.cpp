@@ -64,6 +64,14 @@ TEST(BubbleScene, KeysAreChecked) {
   bad["surface_tension"]["radius"] = 7.0;  // out of range (at most 6 l0; beyond the solver's radii it widens the lists)
   expect_error(bad, "/surface_tension/radius");
   bad = j;
+  bad["surface_tension"]["interface_layers"] = "air";
+  expect_error(bad, "/surface_tension/interface_layers");
+  bad = j;
+  bad["surface_tension"]["model"] = "csf_brackbill1992";  // CSF acts on both phases: the key would do nothing
+  bad["surface_tension"]["interface_layers"] = "liquid";
+  expect_error(bad, "/surface_tension/interface_layers");
+  EXPECT_EQ(test::scene_from(j).surface_tension.interface_layers, "both");
+  bad = j;
   bad["bubble"] = nlohmann::json::object();  // one fluid only: no gas
   expect_error(bad, "/bubble/gas");
   bad = j;

@@ -231,7 +231,11 @@ TEST(SurfaceTension, StaticDropLaplaceJump) {
 // Three radii, R/l0 = 6 / 8 / 10, 0.4 s, averaged over 0.2-0.4 s. Measured (2026-12-18): CSF with the MPS Laplacian
 // PPE +5.4 / -1.2 / -1.6 %; with the exact projection (the bubble scenes' solver) CSF +0.0 / -3.3 / -4.5 % (-0.0 /
 // -3.6 / -4.1 % on 2026-12-24), the count model +11.3 / +8.8 / +19.1 %, with spurious speeds of 0.52-0.62 m/s
-// against CSF's 0.32-0.34 (capillary speed 2-2.6 m/s); the count model's mean moves by several % with the averaging window and the tank's size.
+// against CSF's 0.32-0.34 (capillary speed 2-2.6 m/s); the count model's mean moves by several % with the averaging
+// window and the tank's size. Since session 23 the count model shares its force between the first layers of both
+// fluids (interface_layers "both"; at one density each takes half): -12.0 / -2.8 / +10.9 %, the fastest particle at
+// the end 0.59 / 0.67 / 0.67 m/s (0.84 at R/l0 = 10 in a build that differed only in rounding: hence 0.45, not 0.35,
+// times the capillary speed for it).
 // Without a second fluid CSF misses the jump by 21-47 % (the free drop above: the liquid carries only its half of
 // the colour jump) and at the water/air density ratio by up to 54 % (StaticBubbleLaplaceJump): with the jump carried
 // on both sides and one density, CSF holds it to 5 % and the count model to 20 %.
@@ -256,7 +260,7 @@ TEST_P(TwoFluidStaticDropProjection, LaplaceJump) {
                 "|v|max %.3g m/s\n", model.c_str(), R / 0.025, r.dp, r.dp_exact, 100 * err, r.vmax);
     const bool csf = model == "csf_brackbill1992";
     EXPECT_LT(std::abs(err), csf ? 0.07 : 0.25) << model << " R = " << R;
-    EXPECT_LT(r.vmax, (csf ? 0.2 : 0.35) * std::sqrt(1.0 / R)) << model << " R = " << R;
+    EXPECT_LT(r.vmax, (csf ? 0.2 : 0.45) * std::sqrt(1.0 / R)) << model << " R = " << R;
   }
 }
 INSTANTIATE_TEST_SUITE_P(SurfaceTension, TwoFluidStaticDropProjection,
@@ -310,12 +314,14 @@ TEST(SurfaceTension, RadiusBeyondTheSolversWidensTheNeighbourLists) {
 // 2026-12-24 (the scenes' "position_uniform" correction at mixed_gamma 0.1 since session 15): nomura2001 +20.4 /
 // -45.0 / +9.8 % (25.04 / 9.10 / 13.32 Pa: not monotone in R, and its gas spreads to an rms radius of 1.37-1.62
 // R/sqrt 2 by 0.1 s); CSF -1.1 / -27.9 / -17.7 % (20.57 / 11.93 / 9.98 Pa), its gas compact (rms 0.94-1.09 R/sqrt 2;
-// helper-25's audit).
+// helper-25's audit). Session 23 (the count model's force shared by the first layers of water and air,
+// surface_tension.interface_layers "both"): nomura2001 -24.8 / -52.0 / -37.5 % (15.64 / 7.94 / 7.58 Pa), its gas
+// compact too (1.05-1.09 R/sqrt 2); settled, its jump follows 1/R (StaticBubbleLong.CountModel...).
 // The window (0.03-0.1 s) is 0.5-2 capillary times and the jump at ratio 1000 takes ~10 to settle, and the count
 // model does not settle at all (docs/bubble.md; StaticBubbleLong for the settled CSF jump). The test holds what is
-// true: no divergence, a jump of the right sign and order (between 0.1 and 2 sigma/R); for CSF within 40 %, falling
-// as R grows, with the gas still a compact disc (rms radius within 15 % of R/sqrt 2). The count model's jump is not
-// a Laplace jump in this window (docs/bubble.md).
+// true: no divergence, a jump of the right sign and order (between 0.1 and 2 sigma/R), the gas still a compact disc
+// (rms radius within 15 % of R/sqrt 2); for CSF within 40 % and falling as R grows. The count model's jump has not
+// settled in this window (docs/bubble.md).
 TEST(SurfaceTension, StaticBubbleLaplaceJump) {
   for (const std::string model : {"nomura2001", "csf_brackbill1992"}) {
     std::vector<double> jumps;
@@ -331,10 +337,8 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
       EXPECT_FALSE(r.diverged) << model << " R = " << R_l0;
       EXPECT_GT(r.dp, 0.1 * r.dp_exact) << model << " R = " << R_l0;
       EXPECT_LT(r.dp, 2.0 * r.dp_exact) << model << " R = " << R_l0;
-      if (model == "csf_brackbill1992") {
-        EXPECT_LT(std::abs(err), 0.4) << "R = " << R_l0;
-        EXPECT_LT(std::abs(rms - 1.0), 0.15) << "R = " << R_l0 << ": the gas is no longer a compact disc";
-      }
+      EXPECT_LT(std::abs(rms - 1.0), 0.15) << model << " R = " << R_l0 << ": the gas is no longer a compact disc";
+      if (model == "csf_brackbill1992") EXPECT_LT(std::abs(err), 0.4) << "R = " << R_l0;
       jumps.push_back(r.dp);
     }
     if (model == "csf_brackbill1992") {

@@ -75,3 +75,44 @@ TEST(StaticBubbleLong, FullyClosedRowsLetTheGasSpread) {
                           "docs/bubble.md";
   EXPECT_GT(r.gas_rms_radius, 1.6 * 0.0044 / std::sqrt(2.0)) << "the gas no longer spreads: update this test";
 }
+
+// The paper's count model (nomura2001) settled in the same closed tank, r_st = 3.1 l0. With the force shared by the
+// first layers of water and air (surface_tension.interface_layers "both", the default since 2026-12-24) the gas
+// stays a compact disc and the jump follows 1/R: measured (session 23) -14.5 / -10.8 / -6.7 % for R = 3.5 / 4.4 / 6
+// l0, gas rms radius 0.97 / 1.10 / 1.14 R/sqrt 2; with the capillary dt_factor 0.475 or 0.525 instead of 0.5
+// -20.1 / -12.9 / -16.4 % and -16.9 / -24.1 / -23.0 % (a bias of about -17 %, the jump falling with R in every run;
+// at the scenes' r_st = 2.1 +3.7 / +10.4 / +17.7 %). With the water's layer alone (the count model before) the air's
+// layer is pushed into the water by the jump's pressure gradient: the gas spread to 1.83 / 2.36 / 2.02 R/sqrt 2 and
+// the jump read +64 / +103 / +12 % (asserted at R = 4.4 l0).
+TEST(StaticBubbleLong, CountModelSettledLaplaceJumpForThreeRadii) {
+  const auto opt = settled();
+  std::vector<double> jumps;
+  for (double R_l0 : {3.5, 4.4, 6.0}) {
+    auto j = test::load_repo_scene("scenes/bubble.json").json;
+    j["surface_tension"]["model"] = "nomura2001";
+    j["surface_tension"]["radius"] = 3.1;
+    const double R = R_l0 * 0.001;
+    const auto r = validation::run_static_bubble(j, "static bubble", R, {0.012, 0.016}, opt);
+    const double err = (r.dp - r.dp_exact) / r.dp_exact, rms = r.gas_rms_radius / (R / std::sqrt(2.0));
+    std::printf("settled static bubble nomura2001 r_st = 3.1 l0, R = %.1f l0: dp = %.2f Pa, sigma/R = %.2f Pa, error "
+                "%+.1f%% (%d samples, %.1f s), gas rms radius %.2f R/sqrt 2\n", R_l0, r.dp, r.dp_exact, 100 * err,
+                r.samples, r.wall_seconds, rms);
+    ASSERT_FALSE(r.diverged) << "R = " << R_l0 << ": " << r.diagnosis;
+    EXPECT_GT(r.samples, 900) << "R = " << R_l0;
+    EXPECT_LT(std::abs(err), 0.3) << "R = " << R_l0;
+    EXPECT_LT(rms, 1.35) << "R = " << R_l0 << ": the gas no longer stays together";
+    jumps.push_back(r.dp);
+  }
+  EXPECT_GT(jumps[0], jumps[1]);
+  EXPECT_GT(jumps[1], jumps[2]);
+
+  auto j = test::load_repo_scene("scenes/bubble.json").json;
+  j["surface_tension"]["model"] = "nomura2001";
+  j["surface_tension"]["radius"] = 3.1;
+  j["surface_tension"]["interface_layers"] = "liquid";
+  const auto r = validation::run_static_bubble(j, "static bubble", 0.0044, {0.012, 0.016}, opt);
+  const double rms = r.gas_rms_radius / (0.0044 / std::sqrt(2.0));
+  std::printf("settled static bubble nomura2001, the water's layer alone, R = 4.4 l0: dp = %.2f Pa, gas rms radius "
+              "%.2f R/sqrt 2\n", r.dp, rms);
+  EXPECT_GT(rms, 1.5) << "the gas no longer spreads with the force on the water's layer alone: update this test";
+}
