@@ -1,6 +1,6 @@
 set terminal pngcairo size 1400,1400 font ',10' noenhanced
 set output 'bubble_study.png'
-set multiplot layout 2,1 title "2D bubble (water/air): error vs stepping time (2-core Debian 12 VM, 1 thread, 2026-12-23)\nrise diverged or dispersed: l0=1mm nomura2001 laplacian C=0.2\nstatic bubble diverged: l0=1mm nomura2001 laplacian C=0.2\nrise diverged or dispersed: l0=1mm csf_brackbill1992 laplacian C=0.2\nrise diverged or dispersed: l0=0.75mm nomura2001 projection C=0.2\nrise diverged or dispersed: l0=0.75mm nomura2001 laplacian C=0.2\nstatic bubble diverged: l0=0.75mm nomura2001 laplacian C=0.2"
+set multiplot layout 2,1 title "2D bubble (water/air): error vs stepping time\nrise diverged or dispersed: l0=1mm nomura2001 laplacian C=0.2\nstatic bubble diverged: l0=1mm nomura2001 laplacian C=0.2\nrise diverged or dispersed: l0=1mm csf_brackbill1992 laplacian C=0.2\nrise diverged or dispersed: l0=0.75mm nomura2001 laplacian C=0.2\nstatic bubble diverged: l0=0.75mm nomura2001 laplacian C=0.2"
 set logscale x
 set grid
 set key top right
