@@ -229,12 +229,15 @@ void stability(const nlohmann::json& base, const std::string& label, const fs::p
 // levels, the observed order of the last three is p = ln((q1 - q2) / (q2 - q3)) / ln(sqrt 2) (only where the
 // differences are monotone and shrinking) and the Richardson limit q3 + (q3 - q2) / (2^(p/2) - 1). References
 // (optional): Collins' cap-bubble speed for the mean, and given values for the largest velocity and the final
-// height (e.g. Hysing et al. 2009, test case 1).
+// height (e.g. Hysing et al. 2009, test case 1). And the gas shed from the body: 1 - the smallest share of the gas in
+// the largest cluster over [t0, t1], with its order and, where it falls at every level, the slope of a power law
+// through 0 (the water/air bubble's satellites are a discretisation error if it falls to 0).
 // An ensemble (--ensemble K): the rise of a water/air bubble is chaotic (single runs at Courant numbers 5 % apart
 // differ by +-4 %), so each level is run K times at Courant numbers spread over +-5 % of the scene's, and a level's
 // value is the members' mean with its standard error. A difference between levels smaller than twice its
 // standard error is scatter, not convergence: no order is fitted to it.
-// Writes <scene name>_convergence.csv (a row per level), _convergence_members.csv (a row per run) and .png.
+// Writes <scene name>_convergence.csv (a row per level), _convergence_members.csv (a row per run) and .png;
+// --replot MEMBERS_CSV writes them again from the runs recorded there (read_members), running nothing.
 struct ConvergenceOptions {
   int levels = 0;
   int ensemble = 1;
@@ -248,6 +251,9 @@ struct Member {
   validation::BubbleRise rise;
 };
 
+const char* const kMembersHeader = "l0,courant,mean_rise_velocity,max_rise_velocity,final_height,intact_fraction,"
+                                   "burst_time,steps,wall_rise,diverged,gas_rise_velocity\n";
+
 struct Level {
   double l0 = 0;
   std::size_t fluid = 0, gas = 0;
@@ -257,6 +263,8 @@ struct Level {
   double gas_mean = 0;                          // the mean rise velocity of all the gas's centroid over the window
   double se_mean = 0, se_vmax = 0, se_final = 0, se_gas_mean = 0;
   double intact = 0, burst = -1, steps = 0, wall = 0;  // means; burst over the members that burst (-1: none did)
+  // The gas outside the largest cluster, 1 - intact_fraction: what the bubble shed over the window (mean, se).
+  double shed = 0, se_shed = 0;
   bool diverged = false;                               // any member
 };
 
@@ -275,6 +283,8 @@ void summarise(Level& L) {
       mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.final_gas_height; });
   std::tie(L.gas_mean, L.se_gas_mean) =
       mean_and_se(L.members, [](const validation::BubbleRise& r) { return r.gas_rise_velocity; });
+  std::tie(L.shed, L.se_shed) =
+      mean_and_se(L.members, [](const validation::BubbleRise& r) { return 1.0 - r.intact_fraction; });
   double burst = 0;
   int bursts = 0;
   for (const auto& m : L.members) {
@@ -312,16 +322,31 @@ std::string describe(const std::string& name, const validation::ObservedOrder& o
   return s;
 }
 
+// How the shed gas falls with the spacing, if it does at every level: the least-squares slope of ln(shed) against
+// ln(l0) over the levels, a power law through 0 (the Richardson fit of the last three levels need not pass there).
+std::string shed_slope(const std::vector<Level>& lv) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (const auto& L : lv) {
+    if (L.diverged || !(L.shed > 0)) return "";
+    const double x = std::log(L.l0), y = std::log(L.shed);
+    sx += x; sy += y; sxx += x * x; sxy += x * y;
+    ++n;
+  }
+  if (n < 3) return "";
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  return slope > 0 ? fmt::format(" (it falls as l0^{:.2f} over the {} levels)", slope, n) : "";
+}
+
 // Courant factors of an ensemble of k runs: evenly over [0.95, 1.05] (1 for a single run).
 double courant_factor(int member, int k) { return k < 2 ? 1.0 : 0.95 + 0.1 * member / double(k - 1); }
 
+void report_convergence(const std::vector<Level>& lv, const nlohmann::json& base, const ConvergenceOptions& c,
+                        const fs::path& out, const std::string& machine);
+
 void convergence(const nlohmann::json& base, const std::string& label, const fs::path& out,
                  const ConvergenceOptions& c, const std::string& machine) {
-  const std::string name = base.value("name", std::string("bubble")) + "_convergence";
   const double l0 = base.at("l0").get<double>();
-  const double R = base.at("fluid").at(1).at("sphere").at("radius").get<double>();
-  const double g = std::abs(base.at("gravity").at(1).get<double>());
-  const double collins = c.collins ? validation::collins_rise_velocity(g, R) : 0.0;
   const double courant = parse_scene(Params::from_json(base, label)).solver.courant;
   // The scene at spacing h with Courant number C (written only in an ensemble: a single run keeps the scene's).
   auto base_at = [&](double h, double C) {
@@ -353,38 +378,99 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
     summarise(L);
     lv.push_back(std::move(L));
   }
+  report_convergence(lv, base, c, out, machine);
+}
+
+// The levels back from <scene name>_convergence_members.csv (--convergence N --replot CSV): the runs as the study
+// recorded them, grouped by spacing in the file's order; their number and members must be what the options ask.
+std::vector<Level> read_members(const fs::path& file, const nlohmann::json& base, const std::string& label,
+                                const ConvergenceOptions& c) {
+  std::vector<Level> lv;
+  std::string key;
+  for (const auto& row : read_study_csv(file, 10, kMembersHeader)) {
+    if (lv.empty() || row.label != key) {
+      key = row.label;
+      Level L;
+      L.l0 = std::stod(row.label);
+      const double want = base.at("l0").get<double>() * std::pow(0.5, 0.5 * double(lv.size()));
+      if (std::abs(L.l0 - want) > 1e-4 * want)
+        throw InputError(file.string(), fmt::format("line {}", row.line),
+                         fmt::format("spacing {:g} is not level {} of the scene's (l0 = {:g})", L.l0, lv.size(), want));
+      nlohmann::json j = base;
+      j.erase("render");
+      j["l0"] = L.l0;
+      std::tie(L.fluid, L.gas) = fluid_and_gas_particles(parse_scene(Params::from_json(j, label)));
+      lv.push_back(std::move(L));
+    }
+    Member M;
+    M.courant = row.number(0);
+    auto& r = M.rise;
+    r.rise_velocity = row.number(1);
+    r.max_rise_velocity = row.number(2);
+    r.final_gas_height = row.number(3);
+    r.intact_fraction = row.number(4);
+    r.burst_time = row.number(5);
+    r.steps = static_cast<long>(row.whole(6));
+    r.wall_seconds = row.number(7);
+    r.diverged = row.fields[8] == "1";
+    r.gas_rise_velocity = row.number(9);
+    lv.back().members.push_back(M);
+  }
+  if (lv.size() != static_cast<std::size_t>(c.levels))
+    throw InputError(file.string(), "", fmt::format("holds {} resolutions; --convergence asks for {}", lv.size(), c.levels));
+  for (const auto& L : lv)
+    if (L.members.size() != static_cast<std::size_t>(c.ensemble))
+      throw InputError(file.string(), "", fmt::format("holds {} runs at l0 = {:g}; --ensemble asks for {}",
+                                                      L.members.size(), L.l0, c.ensemble));
+  for (auto& L : lv) summarise(L);
+  return lv;
+}
+
+// The orders, the CSVs and the chart of the levels (run now or read back).
+void report_convergence(const std::vector<Level>& lv, const nlohmann::json& base, const ConvergenceOptions& c,
+                        const fs::path& out, const std::string& machine) {
+  const std::string name = base.value("name", std::string("bubble")) + "_convergence";
+  const double l0 = base.at("l0").get<double>();
+  const double R = base.at("fluid").at(1).at("sphere").at("radius").get<double>();
+  const double g = std::abs(base.at("gravity").at(1).get<double>());
+  const double collins = c.collins ? validation::collins_rise_velocity(g, R) : 0.0;
   const validation::ObservedOrder o_mean = observed_order(lv, &Level::mean, &Level::se_mean);
   const validation::ObservedOrder o_vmax = observed_order(lv, &Level::vmax, &Level::se_vmax);
   const validation::ObservedOrder o_final = observed_order(lv, &Level::final_height, &Level::se_final);
   const validation::ObservedOrder o_gas = observed_order(lv, &Level::gas_mean, &Level::se_gas_mean);
+  const validation::ObservedOrder o_shed = observed_order(lv, &Level::shed, &Level::se_shed);
   const std::string summary = describe(fmt::format("mean rise {:g}-{:g} s", c.t0, c.t1), o_mean, collins) + "; " +
                               describe(fmt::format("all gas's mean rise {:g}-{:g} s", c.t0, c.t1), o_gas, collins) +
                               "; " +
                               describe("largest rise velocity", o_vmax, c.ref_vmax) + "; " +
-                              describe(fmt::format("height at {:g} s", c.until), o_final, c.ref_final);
+                              describe(fmt::format("height at {:g} s", c.until), o_final, c.ref_final) + "; " +
+                              describe(fmt::format("gas shed from the largest body {:g}-{:g} s", c.t0, c.t1), o_shed, 0) +
+                              shed_slope(lv);
   std::string csv = "l0,fluid_particles,gas_particles,mean_rise_velocity,collins,max_rise_velocity,ref_max_rise,"
                     "final_height,ref_final_height,intact_fraction,burst_time,steps,wall_rise,diverged,members,"
-                    "se_mean_rise_velocity,se_max_rise_velocity,se_final_height,gas_rise_velocity,se_gas_rise_velocity\n";
-  std::string members = "l0,courant,mean_rise_velocity,max_rise_velocity,final_height,intact_fraction,burst_time,"
-                        "steps,wall_rise,diverged,gas_rise_velocity\n";
+                    "se_mean_rise_velocity,se_max_rise_velocity,se_final_height,gas_rise_velocity,se_gas_rise_velocity,"
+                    "se_intact_fraction\n";
+  std::string members = kMembersHeader;
   std::string dat, dat_members;
   for (const auto& L : lv) {
     csv += fmt::format("{:g},{},{},{:.5f},{:.5f},{:.5f},{:g},{:.5f},{:g},{:.3f},{:.3f},{:.0f},{:.2f},{},{},{:.5f},{:.5f},"
-                       "{:.5f},{:.5f},{:.5f}\n", L.l0, L.fluid, L.gas, L.mean, collins, L.vmax, c.ref_vmax,
+                       "{:.5f},{:.5f},{:.5f},{:.4f}\n", L.l0, L.fluid, L.gas, L.mean, collins, L.vmax, c.ref_vmax,
                        L.final_height, c.ref_final, L.intact, L.burst, L.steps, L.wall, L.diverged ? 1 : 0,
-                       L.members.size(), L.se_mean, L.se_vmax, L.se_final, L.gas_mean, L.se_gas_mean);
+                       L.members.size(), L.se_mean, L.se_vmax, L.se_final, L.gas_mean, L.se_gas_mean, L.se_shed);
     for (const auto& M : L.members) {
       const auto& r = M.rise;
       members += fmt::format("{:g},{:.5g},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{},{:.2f},{},{:.5f}\n", L.l0, M.courant,
                              r.rise_velocity, r.max_rise_velocity, r.final_gas_height, r.intact_fraction, r.burst_time,
                              r.steps, r.wall_seconds, r.diverged ? 1 : 0, r.gas_rise_velocity);
       if (!r.diverged)
-        dat_members += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.5f}\n", L.l0, r.rise_velocity,
-                                   r.max_rise_velocity, r.final_gas_height, r.gas_rise_velocity);
+        dat_members += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.5f} {:.4f}\n", L.l0, r.rise_velocity,
+                                   r.max_rise_velocity, r.final_gas_height, r.gas_rise_velocity,
+                                   1.0 - r.intact_fraction);
     }
     if (!L.diverged)
-      dat += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.1f} {:.5f} {:.5f} {:.5f} {:.5f} {:.5f}\n", L.l0, L.mean, L.vmax,
-                         L.final_height, L.wall, L.se_mean, L.se_vmax, L.se_final, L.gas_mean, L.se_gas_mean);
+      dat += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.1f} {:.5f} {:.5f} {:.5f} {:.5f} {:.5f} {:.4f} {:.4f}\n", L.l0,
+                         L.mean, L.vmax, L.final_height, L.wall, L.se_mean, L.se_vmax, L.se_final, L.gas_mean,
+                         L.se_gas_mean, L.shed, L.se_shed);
   }
   csv += "# " + summary + "\n";
   write_file_atomically(out / (name + ".csv"), csv);
@@ -404,13 +490,16 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
                                                         "ps 0.6 lc 2 notitle, '' using 1:5 with points pt 8 ps 0.6 lc 3 "
                                                         "notitle", gp_file(name + "_members.dat"))
                                           : std::string();
+  const std::string runs_shed = c.ensemble > 1 ? fmt::format(", {} using 1:6 with points pt 6 ps 0.6 lc 1 "
+                                                             "title 'runs'", gp_file(name + "_members.dat"))
+                                               : std::string();
   const std::string runs_h = c.ensemble > 1 ? fmt::format(", {} using 1:4 with points pt 6 ps 0.6 lc 1 "
                                                           "title 'runs'", gp_file(name + "_members.dat"))
                                             : std::string();
   const std::string gp = fmt::format(
-      "set terminal pngcairo size 1400,650 font ',10' noenhanced\n"
+      "set terminal pngcairo size 2000,650 font ',10' noenhanced\n"
       "set output {}\n"
-      "set multiplot layout 1,2 title \"rise vs particle spacing{}{}\\n{}\"\n"
+      "set multiplot layout 1,3 title \"rise vs particle spacing{}{}\\n{}\"\n"
       "set logscale x\nset grid\nset key bottom left\nset xrange [{:.4g}:{:.4g}]\nset xlabel 'l0 [m] (log)'\n"
       "set ylabel 'rise velocity [m/s]'\n"
       "plot {} using 1:2:(2*$6) with yerrorlines lw 2 pt 7 lc 1 title 'mean over {:g}-{:g} s', \\\n"
@@ -419,12 +508,14 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
       "     '' using 1:2:(sprintf('%.0f s', $5)) with labels font ',8' offset 0,1.5 notitle{}{}{}\n"
       "set ylabel 'centroid height at {:g} s [m]'\n"
       "plot {} using 1:4:(2*$8) with yerrorlines lw 2 pt 7 lc 1 title 'MPS'{}{}\n"
+      "set ylabel 'gas outside the largest body (1 - smallest share in it, {:g}-{:g} s)'\nset yrange [0:*]\n"
+      "plot {} using 1:11:(2*$12) with yerrorlines lw 2 pt 7 lc 1 title 'mean'{}\n"
       "unset multiplot\n",
       gp_file(name + ".png"), machine_suffix(machine),
       c.ensemble > 1 ? fmt::format(" (mean of {} runs a level, bars 2 standard errors)", c.ensemble) : std::string(),
       title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, gp_file(name + ".dat"), c.t0, c.t1, c.t0, c.t1, runs,
       ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"), c.until, gp_file(name + ".dat"), runs_h,
-      ref_line(c.ref_final, "reference"));
+      ref_line(c.ref_final, "reference"), c.t0, c.t1, gp_file(name + ".dat"), runs_shed);
   draw_chart(out, name + ".gp", gp);
   std::printf("%s\n", summary.c_str());
 }
@@ -464,8 +555,8 @@ void oscillation(const nlohmann::json& base, const std::string& scene_name, cons
                                                          nu * rho_out, model, "laplacian");
       if (solver == "scene")
         j = validation::with_solver(j, solver_it != base.end() ? *solver_it : nlohmann::json::object());
-      // The count model's force acts on its liquid's interface layer only, which must be the heavier fluid (the
-      // water of the bubble scenes): there the drop. CSF, density-scaled on both sides, keeps the outer fluid as
+      // The count model's liquid is the heavier fluid (the water of the bubble scenes: there the drop), whose
+      // count gives the curvature (both fluids' first layers carry the force since session 23). CSF, density-scaled on both sides, keeps the outer fluid as
       // its liquid colour, so that the walls (which count as liquid) meet no interface.
       if (model == "nomura2001") j["surface_tension"]["liquid"] = "inner";
       Run run{solver, "", ratio, {}};
@@ -542,10 +633,10 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
   auto cv = std::make_shared<ConvergenceOptions>();
   CLI::Option* conv = cmd->add_option("--convergence", cv->levels,
                   "instead of the matrix: the base scene's rise at N resolutions l0 x 2^(-k/2), k < N, with the "
-                  "observed orders (<scene name>_convergence.csv/.png)")
+                  "observed orders (<scene name>_convergence.csv/.png; with --replot CSV: the orders, CSVs and chart "
+                  "again from the runs of a <scene name>_convergence_members.csv, nothing run)")
       ->check(CLI::Range(2, 5))
-      ->excludes(cmd->get_option("--quick"))
-      ->excludes(cmd->get_option("--replot"));
+      ->excludes(cmd->get_option("--quick"));
   auto osc = std::make_shared<bool>(false);
   cmd->add_flag("--oscillation", *osc,
                 "instead of the matrix: a drop's mode-2 period against Lamb's with both densities, across density "
@@ -574,7 +665,7 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
     cmd->get_option(name)->needs(conv);
   cmd->callback([o, cv, osc, &exit_code]() {
     const auto limit = limit_threads(o->threads);
-    if (!o->replot.empty()) {
+    if (!o->replot.empty() && cv->levels == 0) {
       auto rows = read_csv(o->replot);  // with the fronts the study marked
       ensure_writable_dir(o->out);
       exit_code = plot(rows, o->out, o->machine) ? 0 : 1;  // the chart is what a replot makes
@@ -608,6 +699,13 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
       if (cv->t1 - cv->t0 < 2 * cv->interval - 1e-12)
         throw InputError("--interval", fmt::format("{:g}", cv->interval),
                          fmt::format("the mean-rise window {:g}-{:g} s needs at least two intervals", cv->t0, cv->t1));
+      if (!o->replot.empty()) {
+        const auto lv = read_members(o->replot, bj, o->scene, *cv);  // read whole before anything is written
+        ensure_writable_dir(o->out);
+        report_convergence(lv, bj, *cv, o->out, o->machine);
+        exit_code = 0;
+        return;
+      }
       ensure_writable_dir(o->out);  // after the checks: a refused run leaves no folder behind
       convergence(bj, o->scene, o->out, *cv, o->machine);
       exit_code = 0;

@@ -349,6 +349,35 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   // The centroid of all the gas (19th column) rises with the largest cluster's: this bubble stays one body.
   EXPECT_NEAR(std::stod(column(lines[1], 18)), std::stod(column(lines[1], 3)), 0.005) << lines[1];
   EXPECT_NEAR(std::stod(column(lines[2], 18)), std::stod(column(lines[2], 3)), 0.005) << lines[2];
+  // The gas shed from the largest body (1 - intact_fraction) has its standard error in the 21st column; the
+  // summary names it.
+  EXPECT_GE(std::stod(column(lines[1], 20)), 0.0) << lines[1];
+  EXPECT_NE(lines[3].find("gas shed from the largest body 0.1-0.5 s: no observed order"), std::string::npos) << lines[3];
+  // --replot from the members: the same rows and summary, nothing run; a file that does not hold what the options
+  // ask is refused, naming it.
+  const fs::path again = scratch.path() / "again", members_csv = out / "rising_bubble_hysing_convergence_members.csv";
+  r = study("bubble --scene " + scene + " --convergence 2 --until 0.5 --interval 0.05 --window 0.1 --window-end 0.5 "
+            "--ref-max-rise 0.2417 --no-collins --ensemble 2 --replot " + members_csv.string() + " -o " + again.string(),
+            scratch.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream again_in(again / "rising_bubble_hysing_convergence.csv");
+  std::vector<std::string> again_lines;
+  for (std::string l; std::getline(again_in, l);) again_lines.push_back(l);
+  ASSERT_EQ(again_lines.size(), 4u);
+  for (std::size_t k = 1; k < 3; ++k) {
+    for (int col : {0, 1, 2, 14}) EXPECT_EQ(column(again_lines[k], col), column(lines[k], col)) << k;
+    // Means of the members' rounded values: within a unit of the last digit written.
+    for (const auto& [col, tol] : {std::pair{3, 2e-5}, std::pair{5, 2e-5}, std::pair{18, 2e-5}, std::pair{9, 2e-3}})
+      EXPECT_NEAR(std::stod(column(again_lines[k], col)), std::stod(column(lines[k], col)), tol) << k << ", " << col;
+  }
+  EXPECT_TRUE(fs::exists(again / "rising_bubble_hysing_convergence.png"));
+  for (const std::string bad : {"--convergence 3 --ensemble 2", "--convergence 2 --ensemble 3"}) {
+    r = study("bubble --scene " + scene + " " + bad + " --until 0.5 --interval 0.05 --window 0.1 --window-end 0.5 "
+              "--replot " + members_csv.string() + " -o " + (scratch.path() / "bad").string(), scratch.path());
+    EXPECT_NE(r.status, 0) << bad;
+    EXPECT_NE(r.err.find(members_csv.string()), std::string::npos) << bad << ": " << r.err;
+    EXPECT_FALSE(fs::exists(scratch.path() / "bad")) << bad;
+  }
   r = study("bubble --scene " + scene + " --convergence 2 --until 0.5 --window 0.4 --window-end 0.6 -o " + out.string(),
             scratch.path());
   EXPECT_NE(r.status, 0);
