@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -603,6 +604,12 @@ void oscillation(const nlohmann::json& base, const std::string& scene_name, cons
                        gp_file(dat), x, lc, title, x == 1 ? "linespoints" : "points");
   };
   const std::string lap = "MPS Laplacian PPE", own = "the " + scene_label + " scene's solver";
+  // The stepping-time axis spans every run's time, so that the chart is drawn even when no fit is (the count model's
+  // drops, whose fits are all pinned: gnuplot refused an autoscaled log axis with no points on it).
+  double t_lo = std::numeric_limits<double>::infinity(), t_hi = 0;
+  for (const auto& run : runs)
+    if (run.r.wall_seconds > 0) { t_lo = std::min(t_lo, run.r.wall_seconds); t_hi = std::max(t_hi, run.r.wall_seconds); }
+  if (!(t_hi > 0)) { t_lo = 0.1; t_hi = 10; }
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1400,600 font ',10' noenhanced\n"
       "set output {}\n"
@@ -612,11 +619,11 @@ void oscillation(const nlohmann::json& base, const std::string& scene_name, cons
       "set grid\nset key top right\nset logscale x\nset xrange [0.5:2000]\n"
       "set xlabel 'density ratio rho_in / rho_out (log)'\nset ylabel 'period error [%]'\n"
       "plot {}, {}, 0 with lines lc 0 notitle\n"
-      "set xlabel 'stepping time [s] (log)'\nset xrange [*:*]\n"
+      "set xlabel 'stepping time [s] (log)'\nset xrange [{:.4g}:{:.4g}]\n"
       "plot {}, {}, 0 with lines lc 0 notitle\n"
       "unset multiplot\n",
       gp_file(name + ".png"), R_l0, gp_text(model), machine_suffix(machine),
-      series(name + "_laplacian.dat", 1, 1, lap), series(name + "_scene.dat", 1, 2, own),
+      series(name + "_laplacian.dat", 1, 1, lap), series(name + "_scene.dat", 1, 2, own), t_lo / 1.5, t_hi * 1.5,
       series(name + "_laplacian.dat", 3, 1, lap), series(name + "_scene.dat", 3, 2, own));
   const bool drawn = draw_chart(out, name + ".gp", gp);
   std::printf("study written to %s (%s.csv%s)\n", out.c_str(), name.c_str(),

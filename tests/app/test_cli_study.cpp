@@ -215,6 +215,27 @@ TEST(StudyChart, UserTextInAGnuplotScriptRunsNothing) {
   EXPECT_NE(said.find("cannot start gnuplot"), std::string::npos) << said;
 }
 
+// A chart is written atomically: a script that fails after its first panel (gnuplot has already written that
+// much of the PNG) leaves the last good chart as it was and no temporary file; one that succeeds replaces it.
+TEST(StudyChart, AFailingScriptKeepsTheLastGoodChart) {
+  using mpsfx::cli::draw_chart;
+  ScratchDir scratch("mpsfx_test_chart_");
+  const std::string head = "set terminal pngcairo size 64,48\nset output 'c.png'\n";
+  ASSERT_TRUE(draw_chart(scratch.path(), "c.gp", head + "plot x notitle\n"));
+  const std::string good = slurp(scratch.path() / "c.png");
+  ASSERT_FALSE(good.empty());
+  EXPECT_FALSE(draw_chart(scratch.path(), "c.gp",
+                          head + "set multiplot layout 1,2\nplot x**2 notitle\nplot 'no_such.dat' notitle\n"
+                                 "unset multiplot\n"));
+  EXPECT_TRUE(slurp(scratch.path() / "c.png") == good) << "the chart was overwritten";
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(scratch.path())) files += e.path().filename() != "c.gp" && e.path().filename() != "c.png";
+  EXPECT_EQ(files, 0u) << "a temporary file was left behind";
+  EXPECT_NE(slurp(scratch.path() / "c.gp").find("set output 'c.png'"), std::string::npos);  // the script as given
+  EXPECT_TRUE(draw_chart(scratch.path(), "c.gp", head + "plot x**3 notitle\n"));
+  EXPECT_FALSE(slurp(scratch.path() / "c.png") == good) << "the chart was not replaced";
+}
+
 // Options of one mode given to another were ignored (the matrix ran in full with --ensemble); a convergence sampling
 // that does not divide --until, or cuts the step, ran and labelled its output wrongly; neither leaves a folder.
 TEST(CliStudy, BubbleOptionsOfAnotherModeAndBadSamplingAreUsageErrors) {
@@ -312,6 +333,14 @@ TEST(CliStudy, BubbleOscillationWritesRowsPerSolverAndRatio) {
   EXPECT_NEAR(std::stod(column(lines[4], 5)), 2 * M_PI / std::sqrt(6.0 / (1.001 * R_eq * R_eq * R_eq)), 1e-4);
   EXPECT_LT(std::abs(std::stod(column(lines[4], 6))), 0.1) << lines[4];
   EXPECT_TRUE(fs::exists(out / "bubble_oscillation.png"));
+  // The count model's drops give no clean fit (every fit pinned, the Laplacian PPE's ratio 1000 diverged: measured
+  // 2026-12-24): the chart is drawn all the same (its log time axis had no points to scale to, and gnuplot refused).
+  const fs::path count = scratch.path() / "osc_count";
+  const RunResult rc = study("bubble --oscillation --quick --threads 2 --scene " +
+                                 (fs::path(MPSFX_SOURCE_DIR) / "scenes/bubble_nomura.json").string() + " -o " +
+                                 count.string(), scratch.path());
+  ASSERT_EQ(rc.status, 0) << rc.err;
+  EXPECT_TRUE(fs::exists(count / "bubble_nomura_oscillation.png")) << rc.out << rc.err;
 }
 
 // --convergence on Hysing's benchmark, two short levels (0.5 s at l0 = 0.05 and 0.035), an ensemble of two runs a
