@@ -52,6 +52,14 @@ std::pair<int, int> csv_rows(const fs::path& csv, int col) {
   return {all, kept};
 }
 
+// Every line of a file, comments included.
+std::vector<std::string> read_lines(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
 int lines_of(const fs::path& file) {
   std::ifstream in(file);
   std::string line;
@@ -313,9 +321,7 @@ TEST(CliStudy, BubbleOscillationWritesRowsPerSolverAndRatio) {
                                 (fs::path(MPSFX_SOURCE_DIR) / "scenes/bubble.json").string() + " -o " + out.string(),
                             scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
-  std::ifstream in(out / "bubble_oscillation.csv");
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::vector<std::string> lines = read_lines(out / "bubble_oscillation.csv");
   ASSERT_EQ(lines.size(), 5u);
   EXPECT_EQ(lines[1].rfind("laplacian,1,5,", 0), 0u) << lines[1];
   EXPECT_EQ(lines[2].rfind("laplacian,1000,5,", 0), 0u) << lines[2];
@@ -354,9 +360,7 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   RunResult r = study("bubble --threads 2 --scene " + scene + " --convergence 2 --until 0.5 --interval 0.05 --window 0.1 "
                       "--window-end 0.5 --ref-max-rise 0.2417 --no-collins --ensemble 2 -o " + out.string(), scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
-  std::ifstream in(out / "rising_bubble_hysing_convergence.csv");
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::vector<std::string> lines = read_lines(out / "rising_bubble_hysing_convergence.csv");
   ASSERT_EQ(lines.size(), 4u);
   EXPECT_EQ(lines[1].rfind("0.05,800,80,", 0), 0u) << lines[1];
   EXPECT_EQ(lines[2].rfind("0.0353553,1596,156,", 0), 0u) << lines[2];
@@ -365,9 +369,7 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   // members (15th column) and the standard errors after it; two different runs a level scatter (se > 0).
   EXPECT_EQ(column(lines[1], 14), "2") << lines[1];
   EXPECT_GT(std::stod(column(lines[1], 15)), 0.0) << lines[1];
-  std::ifstream members_in(out / "rising_bubble_hysing_convergence_members.csv");
-  std::vector<std::string> members;
-  for (std::string l; std::getline(members_in, l);) members.push_back(l);
+  const std::vector<std::string> members = read_lines(out / "rising_bubble_hysing_convergence_members.csv");
   ASSERT_EQ(members.size(), 5u);
   EXPECT_EQ(members[1].rfind("0.05,0.19,", 0), 0u) << members[1];  // the scene's Courant 0.2, -5 %
   EXPECT_EQ(members[2].rfind("0.05,0.21,", 0), 0u) << members[2];
@@ -389,9 +391,7 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
             "--ref-max-rise 0.2417 --no-collins --ensemble 2 --replot " + members_csv.string() + " -o " + again.string(),
             scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
-  std::ifstream again_in(again / "rising_bubble_hysing_convergence.csv");
-  std::vector<std::string> again_lines;
-  for (std::string l; std::getline(again_in, l);) again_lines.push_back(l);
+  const std::vector<std::string> again_lines = read_lines(again / "rising_bubble_hysing_convergence.csv");
   ASSERT_EQ(again_lines.size(), 4u);
   for (std::size_t k = 1; k < 3; ++k) {
     for (int col : {0, 1, 2, 14}) EXPECT_EQ(column(again_lines[k], col), column(lines[k], col)) << k;
