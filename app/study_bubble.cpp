@@ -252,8 +252,46 @@ struct Member {
   validation::BubbleRise rise;
 };
 
+// A row per run in <scene name>_convergence_members.csv: written by members_row, read back by member_from_row.
 const char* const kMembersHeader = "l0,courant,mean_rise_velocity,max_rise_velocity,final_height,intact_fraction,"
                                    "burst_time,steps,wall_rise,diverged,gas_rise_velocity\n";
+
+std::string members_row(double l0, const Member& M) {
+  const auto& r = M.rise;
+  return fmt::format("{:g},{:.5g},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{},{:.2f},{},{:.5f}\n", l0, M.courant,
+                     r.rise_velocity, r.max_rise_velocity, r.final_gas_height, r.intact_fraction, r.burst_time, r.steps,
+                     r.wall_seconds, r.diverged ? 1 : 0, r.gas_rise_velocity);
+}
+
+Member member_from_row(const StudyCsvRow& row) {
+  Member M;
+  M.courant = row.number(0);
+  auto& r = M.rise;
+  r.rise_velocity = row.number(1);
+  r.max_rise_velocity = row.number(2);
+  r.final_gas_height = row.number(3);
+  r.intact_fraction = row.number(4);
+  r.burst_time = row.number(5);
+  r.steps = static_cast<long>(row.whole(6));
+  r.wall_seconds = row.number(7);
+  const unsigned long diverged = row.whole(8);
+  if (diverged > 1)
+    throw InputError(row.file, fmt::format("line {}", row.line), "column diverged must be 0 or 1");
+  r.diverged = diverged == 1;
+  r.gas_rise_velocity = row.number(9);
+  return M;
+}
+
+// Level k's spacing, l0 x 2^(-k/2), and the base scene at spacing h (no render block; the Courant number written
+// only in an ensemble, C > 0: a single run keeps the scene's).
+double level_spacing(double l0, std::size_t k) { return l0 * std::pow(0.5, 0.5 * double(k)); }
+nlohmann::json scene_at(const nlohmann::json& base, double h, double C = 0) {
+  nlohmann::json j = base;
+  j.erase("render");
+  j["l0"] = h;
+  if (C > 0) j["solver"]["courant"] = C;
+  return j;
+}
 
 struct Level {
   double l0 = 0;
@@ -323,8 +361,9 @@ std::string describe(const std::string& name, const validation::ObservedOrder& o
   return s;
 }
 
-// How the shed gas falls with the spacing, if it does at every level: the least-squares slope of ln(shed) against
-// ln(l0) over the levels, a power law through 0 (the Richardson fit of the last three levels need not pass there).
+// The least-squares slope of ln(shed) against ln(l0) over three or more levels, given where the shed gas is above 0
+// at every level and the slope is positive: a power law through 0 (an assumption: the Richardson fit of the last
+// three levels need not pass there).
 std::string shed_slope(const std::vector<Level>& lv) {
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   int n = 0;
@@ -342,25 +381,18 @@ std::string shed_slope(const std::vector<Level>& lv) {
 // Courant factors of an ensemble of k runs: evenly over [0.95, 1.05] (1 for a single run).
 double courant_factor(int member, int k) { return k < 2 ? 1.0 : 0.95 + 0.1 * member / double(k - 1); }
 
-void report_convergence(const std::vector<Level>& lv, const nlohmann::json& base, const ConvergenceOptions& c,
+bool report_convergence(const std::vector<Level>& lv, const nlohmann::json& base, const ConvergenceOptions& c,
                         const fs::path& out, const std::string& machine);
 
 void convergence(const nlohmann::json& base, const std::string& label, const fs::path& out,
                  const ConvergenceOptions& c, const std::string& machine) {
   const double l0 = base.at("l0").get<double>();
   const double courant = parse_scene(Params::from_json(base, label)).solver.courant;
-  // The scene at spacing h with Courant number C (written only in an ensemble: a single run keeps the scene's).
-  auto base_at = [&](double h, double C) {
-    nlohmann::json j = base;
-    j.erase("render");
-    j["l0"] = h;
-    if (c.ensemble > 1) j["solver"]["courant"] = C;
-    return j;
-  };
+  auto base_at = [&](double h, double C) { return scene_at(base, h, c.ensemble > 1 ? C : 0.0); };
   std::vector<Level> lv;
   for (int k = 0; k < c.levels; ++k) {
     Level L;
-    L.l0 = l0 * std::pow(0.5, 0.5 * k);
+    L.l0 = level_spacing(l0, static_cast<std::size_t>(k));
     // The members run side by side on the study's threads (a run's result does not depend on its threads; the
     // projection's CHOLMOD solves are serial, so one run leaves a core idle). Each line is printed as its run ends.
     L.members.resize(static_cast<std::size_t>(c.ensemble));
@@ -379,11 +411,13 @@ void convergence(const nlohmann::json& base, const std::string& label, const fs:
     summarise(L);
     lv.push_back(std::move(L));
   }
-  report_convergence(lv, base, c, out, machine);
+  report_convergence(lv, base, c, out, machine);  // a run's chart only warns when gnuplot fails
 }
 
 // The levels back from <scene name>_convergence_members.csv (--convergence N --replot CSV): the runs as the study
-// recorded them, grouped by spacing in the file's order; their number and members must be what the options ask.
+// recorded them, grouped by spacing in the file's order; their number, members and spacings must be what the
+// options and the scene ask. Not checked (the file does not record them): that the runs were of this scene, with
+// these Courant numbers and this window; --window and --until only label the report.
 std::vector<Level> read_members(const fs::path& file, const nlohmann::json& base, const std::string& label,
                                 const ConvergenceOptions& c) {
   std::vector<Level> lv;
@@ -391,31 +425,18 @@ std::vector<Level> read_members(const fs::path& file, const nlohmann::json& base
   for (const auto& row : read_study_csv(file, 10, kMembersHeader)) {
     if (lv.empty() || row.label != key) {
       key = row.label;
-      Level L;
-      L.l0 = std::stod(row.label);
-      const double want = base.at("l0").get<double>() * std::pow(0.5, 0.5 * double(lv.size()));
-      if (std::abs(L.l0 - want) > 1e-4 * want)
+      const double want = level_spacing(base.at("l0").get<double>(), lv.size());
+      const std::optional<double> h = parse_number(row.label);
+      if (!h || std::abs(*h - want) > 1e-4 * want)
         throw InputError(file.string(), fmt::format("line {}", row.line),
-                         fmt::format("spacing {:g} is not level {} of the scene's (l0 = {:g})", L.l0, lv.size(), want));
-      nlohmann::json j = base;
-      j.erase("render");
-      j["l0"] = L.l0;
-      std::tie(L.fluid, L.gas) = fluid_and_gas_particles(parse_scene(Params::from_json(j, label)));
+                         fmt::format("spacing \"{}\" is not level {} of the scene's (l0 = {:g})", row.label, lv.size(),
+                                     want));
+      Level L;
+      L.l0 = want;  // the file's is rounded
+      std::tie(L.fluid, L.gas) = fluid_and_gas_particles(parse_scene(Params::from_json(scene_at(base, want), label)));
       lv.push_back(std::move(L));
     }
-    Member M;
-    M.courant = row.number(0);
-    auto& r = M.rise;
-    r.rise_velocity = row.number(1);
-    r.max_rise_velocity = row.number(2);
-    r.final_gas_height = row.number(3);
-    r.intact_fraction = row.number(4);
-    r.burst_time = row.number(5);
-    r.steps = static_cast<long>(row.whole(6));
-    r.wall_seconds = row.number(7);
-    r.diverged = row.fields[8] == "1";
-    r.gas_rise_velocity = row.number(9);
-    lv.back().members.push_back(M);
+    lv.back().members.push_back(member_from_row(row));
   }
   if (lv.size() != static_cast<std::size_t>(c.levels))
     throw InputError(file.string(), "", fmt::format("holds {} resolutions; --convergence asks for {}", lv.size(), c.levels));
@@ -427,8 +448,8 @@ std::vector<Level> read_members(const fs::path& file, const nlohmann::json& base
   return lv;
 }
 
-// The orders, the CSVs and the chart of the levels (run now or read back).
-void report_convergence(const std::vector<Level>& lv, const nlohmann::json& base, const ConvergenceOptions& c,
+// The orders, the CSVs and the chart of the levels (run now or read back); false when the chart was not drawn.
+bool report_convergence(const std::vector<Level>& lv, const nlohmann::json& base, const ConvergenceOptions& c,
                         const fs::path& out, const std::string& machine) {
   const std::string name = base.value("name", std::string("bubble")) + "_convergence";
   const double l0 = base.at("l0").get<double>();
@@ -460,9 +481,7 @@ void report_convergence(const std::vector<Level>& lv, const nlohmann::json& base
                        L.members.size(), L.se_mean, L.se_vmax, L.se_final, L.gas_mean, L.se_gas_mean, L.se_shed);
     for (const auto& M : L.members) {
       const auto& r = M.rise;
-      members += fmt::format("{:g},{:.5g},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f},{},{:.2f},{},{:.5f}\n", L.l0, M.courant,
-                             r.rise_velocity, r.max_rise_velocity, r.final_gas_height, r.intact_fraction, r.burst_time,
-                             r.steps, r.wall_seconds, r.diverged ? 1 : 0, r.gas_rise_velocity);
+      members += members_row(L.l0, M);
       if (!r.diverged)
         dat_members += fmt::format("{:.5g} {:.5f} {:.5f} {:.5f} {:.5f} {:.4f}\n", L.l0, r.rise_velocity,
                                    r.max_rise_velocity, r.final_gas_height, r.gas_rise_velocity,
@@ -517,8 +536,9 @@ void report_convergence(const std::vector<Level>& lv, const nlohmann::json& base
       title, l0 * 1.25, lv.empty() ? l0 / 1.25 : lv.back().l0 / 1.25, gp_file(name + ".dat"), c.t0, c.t1, c.t0, c.t1, runs,
       ref_line(collins, "Collins 0.52 sqrt(gR)"), ref_line(c.ref_vmax, "reference largest"), c.until, gp_file(name + ".dat"), runs_h,
       ref_line(c.ref_final, "reference"), c.t0, c.t1, gp_file(name + ".dat"), runs_shed);
-  draw_chart(out, name + ".gp", gp);
+  const bool drawn = draw_chart(out, name + ".gp", gp);
   std::printf("%s\n", summary.c_str());
+  return drawn;
 }
 
 // --oscillation: the mode-2 period of a drop against Lamb's with both densities, omega^2 = 6 sigma / ((rho_in +
@@ -709,8 +729,7 @@ void add_study_bubble(CLI::App& study, int& exit_code) {
       if (!o->replot.empty()) {
         const auto lv = read_members(o->replot, bj, o->scene, *cv);  // read whole before anything is written
         ensure_writable_dir(o->out);
-        report_convergence(lv, bj, *cv, o->out, o->machine);
-        exit_code = 0;
+        exit_code = report_convergence(lv, bj, *cv, o->out, o->machine) ? 0 : 1;  // as the matrix's replot
         return;
       }
       ensure_writable_dir(o->out);  // after the checks: a refused run leaves no folder behind

@@ -8,8 +8,11 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -160,38 +163,34 @@ bool run_gnuplot(const std::filesystem::path& dir, const std::string& script, st
 // Writes out/<name> (a gnuplot script) atomically and runs gnuplot in `out`; a missing gnuplot only warns, and so
 // does a failing one (the chart is then not claimed: returns false). gnuplot's own output (warnings such as an
 // empty range for a constant series) is shown only if it fails: a quiet run stays quiet.
-// The chart is written atomically too: a script named X.gp whose output is X.png (every chart's) is run as a copy
-// that draws X.png.tmp, renamed to X.png once gnuplot succeeds. A failing gnuplot left the panels it had drawn in
-// X.png (the count model's oscillation chart, 2026-12-24), and the last good chart is kept instead.
+// The chart is written atomically too: the script, named X.gp, must set its output to X.png (every chart's does; a
+// script that does not is a programming error, std::logic_error). It is run as a copy that draws X.png.tmp.<pid>,
+// renamed to X.png once gnuplot succeeds. A failing gnuplot had left the panels it drew in X.png (the count model's
+// oscillation chart, 2026-12-24); the last good chart is kept instead.
 inline bool draw_chart(const std::filesystem::path& out, const std::string& name, const std::string& script) {
   namespace fs = std::filesystem;
+  if (name.size() <= 3 || name.compare(name.size() - 3, 3, ".gp") != 0)
+    throw std::logic_error("draw_chart: the script's name must end in .gp: " + name);
+  const std::string png = name.substr(0, name.size() - 3) + ".png", line = "set output " + gp_file(png) + "\n";
+  const auto at = script.find(line);
+  if (at == std::string::npos) throw std::logic_error("draw_chart: " + name + " does not set its output to " + png);
   write_file_atomically(out / name, script);
-  std::string run = name, png, tmp;
-  if (name.size() > 3 && name.compare(name.size() - 3, 3, ".gp") == 0) {
-    png = name.substr(0, name.size() - 3) + ".png";
-    tmp = png + ".tmp";
-    const std::string line = "set output " + gp_file(png) + "\n";
-    if (const auto at = script.find(line); at != std::string::npos) {
-      std::string copy = script;
-      copy.replace(at, line.size(), "set output " + gp_file(tmp) + "\n");
-      run = name + ".tmp";
-      write_file_atomically(out / run, copy);
-    }
-  }
+  const std::string suffix = ".tmp." + std::to_string(::getpid()), tmp = png + suffix, run = name + suffix;
+  std::string copy = script;
+  copy.replace(at, line.size(), "set output " + gp_file(tmp) + "\n");
+  write_file_atomically(out / run, copy);
   std::string said;
   bool ok = run_gnuplot(out, run, said);
-  if (run != name) {
-    std::error_code ec;
-    fs::remove(out / run, ec);
-    if (ok) {
-      fs::rename(out / tmp, out / png, ec);
-      if (ec) {
-        said = "cannot move " + tmp + " to " + png + ": " + ec.message() + "\n";
-        ok = false;
-      }
+  std::error_code ec;
+  fs::remove(out / run, ec);
+  if (ok) {
+    fs::rename(out / tmp, out / png, ec);
+    if (ec) {
+      said = "cannot move " + tmp + " to " + png + ": " + ec.message() + "\n";
+      ok = false;
     }
-    if (!ok) fs::remove(out / tmp, ec);
   }
+  if (!ok) fs::remove(out / tmp, ec);
   if (ok) return true;
   std::fprintf(stderr, "warning: gnuplot failed or is missing: %s not drawn (its data are written)%s%s",
                name.c_str(), said.empty() ? "" : ":\n", said.empty() ? "\n" : said.c_str());

@@ -120,17 +120,21 @@ double curvature_from_fraction(int dim, double re, double fraction) {
 // fraction of the r_st-disk on the fluid side, which the lens geometry ties to the curvature; the count is taken
 // relative to the flat-surface count so that a flat surface has exactly zero curvature. The normal is the MPS
 // gradient of n_st (towards more particles, into the fluid). The force sigma kappa delta n acts on interface
-// particles of the liquid; delta = c / l0, where c makes the tension on one particle layer balance the MPS pressure
-// gradient of a jump of sigma kappa across it (c = g_flat for a free surface, where the particle is Dirichlet
-// p = 0 and sees its neighbours from one side only). At a liquid-gas interface (interface_layers):
+// particles of the liquid; delta = c / l0. At a free surface c = g_flat, which makes the tension on one particle
+// layer balance the MPS pressure gradient of a jump of sigma kappa across it (the particle is Dirichlet p = 0 and
+// sees its neighbours from one side only). At a liquid-gas interface (interface_layers):
 //  - "both" (the default since 2026-12-24): the first layers of the liquid and of the other fluid move with one
-//    acceleration, the one layer's force shared in proportion to their densities (c = g_flat rho_i / (rho_i +
-//    rho_other); the gas layer takes the mean acceleration of the liquid interface particles within 1.5 l0), as
-//    Brackbill's density-scaled CSF gives both phases one acceleration. The jump's pressure gradient pushes both
-//    layers apart; with the force on the liquid alone nothing held the gas layer, and a static water/air bubble's
-//    gas spread through the water (rms radius 1.8-3.6 R/sqrt 2 by 1 s in the closed tank) with no settled jump.
-//    Sharing it, the gas stays compact (1.0-1.3) and the settled jump is -20 % of sigma/R at r_st = 3.1 l0 for
-//    R = 3.5-6 l0 (StaticBubbleLong); at a density ratio 1 it is within 17 % (TwoFluidStaticDropProjection);
+//    acceleration (as CSF's density scaling gives both phases one), one layer's force g_flat shared in proportion to
+//    their densities: c = g_flat rho_i / (rho_i + rho_other) on the liquid particle, and each gas particle takes the
+//    mean acceleration of the liquid interface particles with a normal within 1.5 l0 (the split is exact only where
+//    both layers hold as many particles). The jump's pressure gradient pushes both layers apart; with the force on
+//    the liquid alone nothing held the gas layer, and a static water/air bubble's gas spread through the water (rms
+//    radius 1.8-3.6 R/sqrt 2 by 1 s in the closed tank) with no settled jump. The factor was chosen by measurement,
+//    not derived: with the pair-density gradient each layer feels the jump's full gradient, which would ask for
+//    twice this force, and that variant read the settled jump +66 to +131 % (docs/bubble.md, session 23). Shared,
+//    the gas stays compact (1.0-1.3) and the settled jump is about -17 % of sigma/R at r_st = 3.1 l0 (-7 to -24 %
+//    over four runs a radius, R = 3.5-6 l0, falling with R; StaticBubbleLong); at a density ratio 1 -12 / -3 / +11 %
+//    for R/l0 = 6 / 8 / 10 (TwoFluidStaticDropProjection). The solver's ppe_density does not enter this factor;
 //  - "liquid": the liquid's layer alone, c = g_flat rho_i / rho_ij with the PPE's pair density (two_phase.h),
 //    balancing the jump's pressure gradient on that layer.
 // Which particles count:
@@ -248,22 +252,25 @@ void SurfaceTension_Nomura2001<D>::accelerate(const ForceContext<D>& ctx, std::v
   });
   if (!both) return;
   // The other fluid's first layer moves with the liquid's: the mean acceleration of the liquid-gas interface
-  // particles within 1.5 l0. Two passes, so that the result does not depend on the order of the particles.
+  // particles that carry a force (those with a normal) within 1.5 l0. Two passes, so that the result does not
+  // depend on the order of the particles.
   std::vector<Vec> other(n, Vec::Zero());
+  std::vector<char> layer(n, 0);
   parallel_over(n, [&](std::size_t i) {
     if (!fluid(i) || !listed(i) || is_liquid_[p.material[i]]) return;
     Vec s = Vec::Zero();
     int cnt = 0;
     for (auto k = nl.begin(i); k < nl.end(i); ++k) {
       const auto j = nl.index[k];
-      if (state_.kind[j] != 2 || (p.x[j] - p.x[i]).squaredNorm() >= layer2) continue;
+      if (state_.kind[j] != 2 || normal[j].squaredNorm() == 0.0 || (p.x[j] - p.x[i]).squaredNorm() >= layer2)
+        continue;
       s += state_.force[j].template head<D>();
       cnt += 1;
     }
-    if (cnt > 0) other[i] = s / cnt;
+    if (cnt > 0) { other[i] = s / cnt; layer[i] = 1; }
   });
   for (std::size_t i = 0; i < n; ++i) {
-    if (other[i].squaredNorm() == 0.0) continue;
+    if (!layer[i]) continue;
     acc[i] += other[i];
     state_.kind[i] = 3;
     state_.force[i] = to3<D>(other[i]);

@@ -407,6 +407,36 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
     EXPECT_NE(r.err.find(members_csv.string()), std::string::npos) << bad << ": " << r.err;
     EXPECT_FALSE(fs::exists(scratch.path() / "bad")) << bad;
   }
+  // A damaged members file: a spacing that is no number (or has trailing text), a diverged flag other than 0 or 1.
+  // The error names the file and the line.
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"0.05,0.19,", "abc,0.19,"},
+                                 {"0.05,0.19,", "0.05x,0.19,"}}) {
+    std::string text = slurp(members_csv);
+    text.replace(text.find(from), from.size(), to);
+    const fs::path damaged = scratch.path() / "damaged.csv";
+    std::ofstream(damaged) << text;
+    r = study("bubble --scene " + scene + " --convergence 2 --ensemble 2 --until 0.5 --interval 0.05 --window 0.1 "
+              "--window-end 0.5 --replot " + damaged.string() + " -o " + (scratch.path() / "bad").string(),
+              scratch.path());
+    EXPECT_EQ(r.status, 1) << to;
+    EXPECT_NE(r.err.find(damaged.string()), std::string::npos) << to << ": " << r.err;
+    EXPECT_NE(r.err.find("line 2"), std::string::npos) << to << ": " << r.err;
+    EXPECT_FALSE(fs::exists(scratch.path() / "bad")) << to;
+  }
+  {
+    std::vector<std::string> rows = read_lines(members_csv);
+    const std::size_t last = rows[1].rfind(','), before = rows[1].rfind(',', last - 1);
+    rows[1].replace(before + 1, last - before - 1, "yes");  // the diverged column, the 10th after the spacing
+    std::string text;
+    for (const auto& l : rows) text += l + "\n";
+    const fs::path damaged = scratch.path() / "damaged.csv";
+    std::ofstream(damaged) << text;
+    r = study("bubble --scene " + scene + " --convergence 2 --ensemble 2 --until 0.5 --interval 0.05 --window 0.1 "
+              "--window-end 0.5 --replot " + damaged.string() + " -o " + (scratch.path() / "bad").string(),
+              scratch.path());
+    EXPECT_EQ(r.status, 1) << rows[1];
+    EXPECT_NE(r.err.find("line 2"), std::string::npos) << r.err;
+  }
   r = study("bubble --scene " + scene + " --convergence 2 --until 0.5 --window 0.4 --window-end 0.6 -o " + out.string(),
             scratch.path());
   EXPECT_NE(r.status, 0);

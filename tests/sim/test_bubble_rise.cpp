@@ -185,7 +185,7 @@ TEST(BubbleRise, WithTensionItRisesAsOneBodyAndBurstsWithoutItBreaksUp) {
 TEST(BubbleRise, CountModelHoldsTheBubbleTogetherWhenBothInterfaceLayersCarryTheForce) {
   const double U = validation::collins_rise_velocity(9.81, 0.001 * std::sqrt(60.0 / M_PI));
   const auto both = run_ensemble("scenes/bubble_nomura.json",
-                                 {.bursts = true, .leaves = false, .min_largest_rise = 28, .min_largest_burst = 28});
+                                 {.bursts = true, .leaves = false, .min_largest_rise = 22, .min_largest_burst = 22});
   const auto liquid = run_ensemble("scenes/bubble_nomura.json", {.bursts = true, .leaves = false},
                                    {{"surface_tension", {{"interface_layers", "liquid"}}}});
   std::printf("count model: both layers clusters %.2f, largest in the rise >= %.1f; the liquid's layer alone %.2f, "

@@ -174,6 +174,66 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
   }
 }
 
+// The count model's two layers at a liquid-gas interface (interface_layers "both"), one call on the first state of
+// bubble_nomura.json: each water particle at the air gets half of what the water's layer alone gets ("liquid": the
+// pair density's factor 2 at water/air; "both": its share rho_w / (rho_w + rho_a) of one layer's force), each air
+// particle within 1.5 l0 of a water particle that carries a force takes their mean acceleration, and no other air
+// particle is pushed; with "liquid" no air particle is.
+TEST(SurfaceTension, CountModelSharesItsForceBetweenBothInterfaceLayers) {
+  using Nomura = mps::SurfaceTension_Nomura2001<2>;
+  auto j = test::load_repo_scene("scenes/bubble_nomura.json").json;
+  j["surface_tension"]["interface_layers"] = "liquid";
+  const auto scene_liquid = test::scene_from(j);
+  j["surface_tension"]["interface_layers"] = "both";
+  const auto scene = test::scene_from(j);
+  Simulation<2> sim(scene);
+  const auto& p = sim.solver().particles();
+  const auto [f_both, a_both] = tension_now(scene, sim);
+  const auto [f_liquid, a_liquid] = tension_now(scene_liquid, sim);  // the same particles
+  const auto& both = static_cast<Nomura*>(f_both.get())->state();
+  const auto& liquid = static_cast<Nomura*>(f_liquid.get())->state();
+  const auto air = static_cast<std::uint16_t>(material_index(scene, "air"));
+  const double l0 = scene.l0;
+  std::size_t water_layer = 0, air_layer = 0, air_near = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.type[i] != ParticleType::Fluid) continue;
+    if (p.material[i] != air) {
+      EXPECT_EQ(both.kind[i], liquid.kind[i]) << i;
+      if (both.kind[i] == 2) {
+        ++water_layer;
+        EXPECT_LE((a_both[i] - 0.5 * a_liquid[i]).norm(), 1e-12 * a_liquid[i].norm()) << i;
+      } else {
+        EXPECT_EQ(a_both[i], a_liquid[i]) << i;  // the free surface as before
+      }
+      continue;
+    }
+    EXPECT_EQ(a_liquid[i].norm(), 0.0) << i;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    int carriers = 0;
+    bool near = false;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      if (both.kind[k] != 2 || (p.x[k] - p.x[i]).norm() >= 1.5 * l0) continue;
+      near = true;
+      if (a_both[k].norm() == 0.0) continue;
+      sum += a_both[k];
+      ++carriers;
+    }
+    air_near += near;
+    if (carriers == 0) {
+      EXPECT_EQ(a_both[i].norm(), 0.0) << "air particle " << i << " with no water interface particle near";
+      continue;
+    }
+    ++air_layer;
+    EXPECT_EQ(both.kind[i], 3) << i;
+    EXPECT_LE((a_both[i] - sum / carriers).norm(), 1e-12 * a_both[i].norm()) << i;
+  }
+  std::printf("count model's interface: %zu water and %zu air particles carry the force (%zu air particles within "
+              "1.5 l0 of the water's layer)\n", water_layer, air_layer, air_near);
+  EXPECT_GT(water_layer, 20u);  // the ring around the 60-particle bubble
+  EXPECT_GT(air_layer, 15u);
+  EXPECT_EQ(air_layer, air_near);
+}
+
 // The CSF force itself on a round free drop (the lattice disk, before any step): its inward component integrated
 // over the drop, sum_i rho a_i . (-r_i/|r_i|) l0^2, is the Laplace force of the whole rim, 2 pi sigma, whatever R.
 // Measured: 1.124 / 1.052 / 1.055 of it for R/l0 = 6 / 8 / 10. After the drop has relaxed for 1 s the same sum is
@@ -259,7 +319,7 @@ TEST_P(TwoFluidStaticDropProjection, LaplaceJump) {
     std::printf("two-fluid static drop %s projection R/l0 = %.0f: dp = %.3f Pa, sigma/R = %.3f Pa, error %+.1f%%, "
                 "|v|max %.3g m/s\n", model.c_str(), R / 0.025, r.dp, r.dp_exact, 100 * err, r.vmax);
     const bool csf = model == "csf_brackbill1992";
-    EXPECT_LT(std::abs(err), csf ? 0.07 : 0.25) << model << " R = " << R;
+    EXPECT_LT(std::abs(err), csf ? 0.07 : 0.2) << model << " R = " << R;
     EXPECT_LT(r.vmax, (csf ? 0.2 : 0.45) * std::sqrt(1.0 / R)) << model << " R = " << R;
   }
 }
@@ -316,7 +376,7 @@ TEST(SurfaceTension, RadiusBeyondTheSolversWidensTheNeighbourLists) {
 // R/sqrt 2 by 0.1 s); CSF -1.1 / -27.9 / -17.7 % (20.57 / 11.93 / 9.98 Pa), its gas compact (rms 0.94-1.09 R/sqrt 2;
 // helper-25's audit). Session 23 (the count model's force shared by the first layers of water and air,
 // surface_tension.interface_layers "both"): nomura2001 -24.8 / -52.0 / -37.5 % (15.64 / 7.94 / 7.58 Pa), its gas
-// compact too (1.05-1.09 R/sqrt 2); settled, its jump follows 1/R (StaticBubbleLong.CountModel...).
+// compact too (1.05-1.09 R/sqrt 2); settled, its jump is within 25 % and falls with R (StaticBubbleLong.CountModel...).
 // The window (0.03-0.1 s) is 0.5-2 capillary times and the jump at ratio 1000 takes ~10 to settle, and the count
 // model does not settle at all (docs/bubble.md; StaticBubbleLong for the settled CSF jump). The test holds what is
 // true: no divergence, a jump of the right sign and order (between 0.1 and 2 sigma/R), the gas still a compact disc
@@ -338,7 +398,9 @@ TEST(SurfaceTension, StaticBubbleLaplaceJump) {
       EXPECT_GT(r.dp, 0.1 * r.dp_exact) << model << " R = " << R_l0;
       EXPECT_LT(r.dp, 2.0 * r.dp_exact) << model << " R = " << R_l0;
       EXPECT_LT(std::abs(rms - 1.0), 0.15) << model << " R = " << R_l0 << ": the gas is no longer a compact disc";
-      if (model == "csf_brackbill1992") EXPECT_LT(std::abs(err), 0.4) << "R = " << R_l0;
+      if (model == "csf_brackbill1992") {
+        EXPECT_LT(std::abs(err), 0.4) << "R = " << R_l0;
+      }
       jumps.push_back(r.dp);
     }
     if (model == "csf_brackbill1992") {

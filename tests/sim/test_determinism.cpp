@@ -58,3 +58,8 @@ TEST(Determinism, DamBreak2DIsBitIdenticalOnOneAndTwoThreads) {
 }
 // Water/air: the projection, CHOLMOD, surface tension, particle shifting.
 TEST(Determinism, BubbleIsBitIdenticalOnOneAndTwoThreads) { expect_identical<2>("scenes/bubble.json", 0.01); }
+
+// The count model's passes (its liquid-gas interface shares the force with the gas's first layer since session 23).
+TEST(Determinism, CountModelBubbleIsBitIdenticalOnOneAndTwoThreads) {
+  expect_identical<2>("scenes/bubble_nomura.json", 0.01);
+}

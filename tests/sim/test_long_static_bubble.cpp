@@ -78,7 +78,7 @@ TEST(StaticBubbleLong, FullyClosedRowsLetTheGasSpread) {
 
 // The paper's count model (nomura2001) settled in the same closed tank, r_st = 3.1 l0. With the force shared by the
 // first layers of water and air (surface_tension.interface_layers "both", the default since 2026-12-24) the gas
-// stays a compact disc and the jump follows 1/R: measured (session 23) -14.5 / -10.8 / -6.7 % for R = 3.5 / 4.4 / 6
+// stays a compact disc and the jump falls with R: measured (session 23) -14.5 / -10.8 / -6.7 % for R = 3.5 / 4.4 / 6
 // l0, gas rms radius 0.97 / 1.10 / 1.14 R/sqrt 2; with the capillary dt_factor 0.475 or 0.525 instead of 0.5
 // -20.1 / -12.9 / -16.4 % and -16.9 / -24.1 / -23.0 % (a bias of about -17 %, the jump falling with R in every run;
 // at the scenes' r_st = 2.1 +3.7 / +10.4 / +17.7 %). With the water's layer alone (the count model before) the air's
@@ -86,11 +86,16 @@ TEST(StaticBubbleLong, FullyClosedRowsLetTheGasSpread) {
 // the jump read +64 / +103 / +12 % (asserted at R = 4.4 l0).
 TEST(StaticBubbleLong, CountModelSettledLaplaceJumpForThreeRadii) {
   const auto opt = settled();
-  std::vector<double> jumps;
-  for (double R_l0 : {3.5, 4.4, 6.0}) {
+  auto count_model = [](const std::string& layers) {
     auto j = test::load_repo_scene("scenes/bubble.json").json;
     j["surface_tension"]["model"] = "nomura2001";
     j["surface_tension"]["radius"] = 3.1;
+    j["surface_tension"]["interface_layers"] = layers;
+    return j;
+  };
+  std::vector<double> jumps;
+  for (double R_l0 : {3.5, 4.4, 6.0}) {
+    const auto j = count_model("both");
     const double R = R_l0 * 0.001;
     const auto r = validation::run_static_bubble(j, "static bubble", R, {0.012, 0.016}, opt);
     const double err = (r.dp - r.dp_exact) / r.dp_exact, rms = r.gas_rms_radius / (R / std::sqrt(2.0));
@@ -106,11 +111,7 @@ TEST(StaticBubbleLong, CountModelSettledLaplaceJumpForThreeRadii) {
   EXPECT_GT(jumps[0], jumps[1]);
   EXPECT_GT(jumps[1], jumps[2]);
 
-  auto j = test::load_repo_scene("scenes/bubble.json").json;
-  j["surface_tension"]["model"] = "nomura2001";
-  j["surface_tension"]["radius"] = 3.1;
-  j["surface_tension"]["interface_layers"] = "liquid";
-  const auto r = validation::run_static_bubble(j, "static bubble", 0.0044, {0.012, 0.016}, opt);
+  const auto r = validation::run_static_bubble(count_model("liquid"), "static bubble", 0.0044, {0.012, 0.016}, opt);
   const double rms = r.gas_rms_radius / (0.0044 / std::sqrt(2.0));
   std::printf("settled static bubble nomura2001, the water's layer alone, R = 4.4 l0: dp = %.2f Pa, gas rms radius "
               "%.2f R/sqrt 2\n", r.dp, rms);
