@@ -439,7 +439,8 @@ std::vector<Level> read_members(const fs::path& file, const nlohmann::json& base
     lv.back().members.push_back(member_from_row(row));
   }
   if (lv.size() != static_cast<std::size_t>(c.levels))
-    throw InputError(file.string(), "", fmt::format("holds {} resolutions; --convergence asks for {}", lv.size(), c.levels));
+    throw InputError(file.string(), "",
+                     fmt::format("holds {} resolutions; --convergence asks for {}", lv.size(), c.levels));
   for (const auto& L : lv)
     if (L.members.size() != static_cast<std::size_t>(c.ensemble))
       throw InputError(file.string(), "", fmt::format("holds {} runs at l0 = {:g}; --ensemble asks for {}",
@@ -466,7 +467,8 @@ bool report_convergence(const std::vector<Level>& lv, const nlohmann::json& base
                               "; " +
                               describe("largest rise velocity", o_vmax, c.ref_vmax) + "; " +
                               describe(fmt::format("height at {:g} s", c.until), o_final, c.ref_final) + "; " +
-                              describe(fmt::format("gas shed from the largest body {:g}-{:g} s", c.t0, c.t1), o_shed, 0) +
+                              describe(fmt::format("gas shed from the largest body {:g}-{:g} s", c.t0, c.t1), o_shed,
+                                       0) +
                               shed_slope(lv);
   std::string csv = "l0,fluid_particles,gas_particles,mean_rise_velocity,collins,max_rise_velocity,ref_max_rise,"
                     "final_height,ref_final_height,intact_fraction,burst_time,steps,wall_rise,diverged,members,"
@@ -577,8 +579,9 @@ void oscillation(const nlohmann::json& base, const std::string& scene_name, cons
       if (solver == "scene")
         j = validation::with_solver(j, solver_it != base.end() ? *solver_it : nlohmann::json::object());
       // The count model's liquid is the heavier fluid (the water of the bubble scenes: there the drop), whose
-      // count gives the curvature (both fluids' first layers carry the force since session 23). CSF, density-scaled on both sides, keeps the outer fluid as
-      // its liquid colour, so that the walls (which count as liquid) meet no interface.
+      // count gives the curvature (both fluids' first layers carry the force since session 23). CSF,
+      // density-scaled on both sides, keeps the outer fluid as its liquid colour, so that the walls (which count as
+      // liquid) meet no interface.
       if (model == "nomura2001") j["surface_tension"]["liquid"] = "inner";
       Run run{solver, "", ratio, {}};
       run.r = validation::run_oscillating_drop(parse_scene(Params::from_json(j, name)));
@@ -628,7 +631,10 @@ void oscillation(const nlohmann::json& base, const std::string& scene_name, cons
   // drops, whose fits are all pinned: gnuplot refused an autoscaled log axis with no points on it).
   double t_lo = std::numeric_limits<double>::infinity(), t_hi = 0;
   for (const auto& run : runs)
-    if (run.r.wall_seconds > 0) { t_lo = std::min(t_lo, run.r.wall_seconds); t_hi = std::max(t_hi, run.r.wall_seconds); }
+    if (run.r.wall_seconds > 0) {
+      t_lo = std::min(t_lo, run.r.wall_seconds);
+      t_hi = std::max(t_hi, run.r.wall_seconds);
+    }
   if (!(t_hi > 0)) { t_lo = 0.1; t_hi = 10; }
   const std::string gp = fmt::format(
       "set terminal pngcairo size 1400,600 font ',10' noenhanced\n"

@@ -57,7 +57,8 @@ void read_interfaces(const Params& root, SceneSpec& s) {
   t.dt_factor = st.number("dt_factor", 0.5, Range{0.0, 100.0, true, false});
   t.smooth_curvature = st.boolean("smooth_curvature", true);
   if (st.has("interface_layers") && t.model != "nomura2001")
-    st.fail("interface_layers", fmt::format("applies to the count model \"nomura2001\" only (the model is \"{}\")", t.model));
+    st.fail("interface_layers",
+            fmt::format("applies to the count model \"nomura2001\" only (the model is \"{}\")", t.model));
   t.interface_layers = st.choice("interface_layers", "both", {"both", "liquid"});
   st.finish();
 

@@ -237,7 +237,8 @@ TEST(StudyChart, AFailingScriptKeepsTheLastGoodChart) {
                                  "unset multiplot\n"));
   EXPECT_TRUE(slurp(scratch.path() / "c.png") == good) << "the chart was overwritten";
   std::size_t files = 0;
-  for (const auto& e : fs::directory_iterator(scratch.path())) files += e.path().filename() != "c.gp" && e.path().filename() != "c.png";
+  for (const auto& e : fs::directory_iterator(scratch.path()))
+    files += e.path().filename() != "c.gp" && e.path().filename() != "c.png";
   EXPECT_EQ(files, 0u) << "a temporary file was left behind";
   EXPECT_NE(slurp(scratch.path() / "c.gp").find("set output 'c.png'"), std::string::npos);  // the script as given
   EXPECT_TRUE(draw_chart(scratch.path(), "c.gp", head + "plot x**3 notitle\n"));
@@ -383,12 +384,14 @@ TEST(CliStudy, BubbleConvergenceWritesLevelsAndSaysWhyNoOrder) {
   // The gas shed from the largest body (1 - intact_fraction) has its standard error in the 21st column; the
   // summary names it.
   EXPECT_GE(std::stod(column(lines[1], 20)), 0.0) << lines[1];
-  EXPECT_NE(lines[3].find("gas shed from the largest body 0.1-0.5 s: no observed order"), std::string::npos) << lines[3];
+  EXPECT_NE(lines[3].find("gas shed from the largest body 0.1-0.5 s: no observed order"), std::string::npos)
+      << lines[3];
   // --replot from the members: the same rows and summary, nothing run; a file that does not hold what the options
   // ask is refused, naming it.
   const fs::path again = scratch.path() / "again", members_csv = out / "rising_bubble_hysing_convergence_members.csv";
   r = study("bubble --scene " + scene + " --convergence 2 --until 0.5 --interval 0.05 --window 0.1 --window-end 0.5 "
-            "--ref-max-rise 0.2417 --no-collins --ensemble 2 --replot " + members_csv.string() + " -o " + again.string(),
+            "--ref-max-rise 0.2417 --no-collins --ensemble 2 --replot " + members_csv.string() + " -o " +
+                again.string(),
             scratch.path());
   ASSERT_EQ(r.status, 0) << r.err;
   const std::vector<std::string> again_lines = read_lines(again / "rising_bubble_hysing_convergence.csv");

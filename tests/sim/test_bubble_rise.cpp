@@ -120,7 +120,8 @@ struct Expect {
   std::size_t min_largest_burst = 0;  // in every run, until the burst
 };
 
-Ensemble run_ensemble(const std::string& file, const Expect& x, const nlohmann::json& patch = nlohmann::json::object()) {
+Ensemble run_ensemble(const std::string& file, const Expect& x,
+                      const nlohmann::json& patch = nlohmann::json::object()) {
   const double R = 0.001 * std::sqrt(60.0 / M_PI);
   Ensemble e;
   for (double c : {0.19, 0.20, 0.21}) {
