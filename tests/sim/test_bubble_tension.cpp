@@ -4,6 +4,7 @@
 // capillary time-step limit.
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -171,6 +172,72 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
     EXPECT_GE(top, 10u) << model;   // the top row (10 particles between x = 0.1 and 0.2) is found
     EXPECT_LT(kmax * scene.l0, 1e-6) << model;  // round-off only (CSF: 2e-8 from its small matrix solves)
     EXPECT_LT(net.norm(), 1e-6) << model;
+  }
+}
+
+// A capillary wave on a flat free surface, eta = a cos(k x) with a = 0.05 l0: every water particle is moved by the
+// incompressible deep-water displacement (-sin kx, cos kx) a exp(-k depth), so the wave changes the shape and not the
+// number density, and the CSF at the bubble scenes' radius (2.1 l0) is applied once. The top row's curvature,
+// projected on cos kx, is the sinusoid's k^2 a within its discretisation error where the wave is resolved, and its
+// acceleration there points back to the flat surface. Measured (2026-12-24, session 24; kappa / (k^2 a), top-row
+// a_y / (sigma k^2 a / (rho l0))): lambda = 12 / 16 / 24 / 32 l0: 1.03 / 1.13 / 1.16 / 1.16, -0.64 / -0.71 / -0.73 /
+// -0.72; 6 and 8 l0: 0.28 and 0.67 (the colour's smoothing filters them); 3 and 4 l0: |kappa| < 0.05 k^2 a (nothing
+// bends a wave of two to four spacings back). Printed, not asserted: the same displacement of the top row alone
+// (the rows below left where they are, so the surface layer's number density changes with it) gives the opposite
+// sign, -1.1 to -1.6 k^2 a for lambda >= 12 l0: a surface particle lifted off the row below is pushed further up
+// (docs/bubble.md, session 24: the free surface's spray at fine spacings).
+TEST(SurfaceTension, CsfBendsACapillaryWaveBackToTheFlatSurface) {
+  const double l0 = 0.001, sigma = 0.0728, W = 0.192, a = 0.05 * l0;
+  auto j = test::hydrostatic_json(2, l0, W, 0.04);
+  j["gravity"] = {0.0, 0.0};
+  j["surface_tension"] = {{"model", "csf_brackbill1992"}, {"sigma", sigma}, {"radius", 2.1}};
+  const auto scene = test::scene_from(j);
+  // kappa / (k^2 a) and a_y / (sigma k^2 a / (rho l0)) on the top row, projected on cos kx, away from the walls.
+  auto response = [&](double lambda, bool whole_column) {
+    Simulation<2> sim(scene);
+    auto& p = sim.solver().particles();
+    double top = -1;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
+    const double k = 2 * std::numbers::pi / lambda;
+    std::vector<std::size_t> row;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      const double x = p.x[i][0], depth = top - p.x[i][1], decay = a * std::exp(-k * depth);
+      const bool in_top_row = depth < 0.1 * l0;
+      if (in_top_row && x > 0.05 && x < W - 0.05) row.push_back(i);
+      if (!whole_column && !in_top_row) continue;
+      p.x[i][1] += decay * std::cos(k * x);
+      if (whole_column) p.x[i][0] -= decay * std::sin(k * x);
+    }
+    sim.solver().build_neighbors();
+    sim.solver().compute_number_density();
+    const auto [force, acc] = tension_now(scene, sim);
+    const auto& state = static_cast<mps::SurfaceTension_Brackbill1992<2>*>(force.get())->state();
+    double sk = 0, sa = 0, c2 = 0;
+    for (const auto i : row) {
+      // The displaced particle's own phase: x moved by at most 0.05 l0.
+      const double c = std::cos(k * (p.x[i][0] + a * std::sin(k * p.x[i][0])));
+      sk += state.kappa[i] * c;
+      sa += acc[i][1] * c;
+      c2 += c * c;
+    }
+    return std::pair{sk / c2 / (k * k * a), sa / c2 / (sigma * k * k * a / (1000.0 * l0))};
+  };
+  for (const double m : {3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0}) {
+    const auto [kappa, acc] = response(m * l0, true);
+    const auto [kappa_row, acc_row] = response(m * l0, false);
+    std::printf("lambda %4.0f l0: kappa / (k^2 a) %+.3f, a_y %+.3f; top row alone: %+.3f, %+.3f\n", m, kappa, acc,
+                kappa_row, acc_row);
+    if (m <= 4) {
+      EXPECT_LT(std::abs(kappa), 0.1) << m;  // measured <= 0.04
+    } else {
+      EXPECT_LT(acc, -0.1) << m;  // restoring; measured -0.17 at 6 l0
+    }
+    if (m >= 12) {
+      EXPECT_GT(kappa, 0.9) << m;   // measured 1.03-1.16
+      EXPECT_LT(kappa, 1.3) << m;
+    }
   }
 }
 
