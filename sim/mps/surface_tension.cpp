@@ -376,10 +376,15 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
     state_.kind[i] = colour(i) > 0 ? (p.n[i] < s_.surface_threshold * ctx.lattice_n.n0 ? 1 : 2) : 2;
   });
 
+  // On the free surface the colour's divergence answers to the surface layer's number density as much as to its
+  // shape; "fit" fits the curvature to the outermost particles' positions there (fit_free_surface_curvature).
+  std::vector<char> geometric;
+  if (s_.free_surface_curvature == SurfaceTensionSettings::FreeSurfaceCurvature::Fit)
+    geometric = fit_free_surface_curvature(ctx, m, on);
   std::vector<double> kappa = state_.kappa;
   if (s_.smooth_curvature)
     parallel_over(n, [&](std::size_t i) {
-      if (!state_.kind[i]) return;
+      if (!state_.kind[i] || (!geometric.empty() && geometric[i])) return;
       double s = state_.kappa[i] * m[i].norm(), wsum = m[i].norm();
       for (auto k = nl.begin(i); k < nl.end(i); ++k) {
         const auto j = nl.index[k];
@@ -397,6 +402,157 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
     state_.kappa[i] = kappa[i];
     state_.force[i] = to3<D>(a);
   });
+}
+
+// The free surface's curvature from the outermost particles' positions (free_surface_curvature "fit").
+//
+// Why: with no particles on the atmosphere's side, the smoothed colour of a free-surface particle is its share of
+// a full neighbourhood, so it falls where the surface layer thins as it falls where the surface bends. Lifting the
+// top row of a flat surface alone by a cos kx (the rows below left where they are) reads as a trough at each crest:
+// kappa = -1.1 to -1.6 k^2 a for wavelengths of 12-48 l0 at r_st = 2.1 l0, and the crests are pushed further up; the
+// same crests carried by an incompressible wave read +1.0 to +1.2 k^2 a (test
+// SurfaceTension.CsfBendsACapillaryWaveBackToTheFlatSurface). On top of that the curvature's smoothing averages over
+// +-2 l0, whose transfer is negative at wavelengths of 3-4 l0, so a grid-scale ripple is pushed up at its crests.
+// Both grow as sigma / (rho l0^3): at l0 = 0.5 mm the surface over the rising bubble roughened to 0.6 l0 rms in
+// 0.04 s (0.1 l0 without tension) and at 0.25 mm water particles left the surface by 0.01 s, 62 of them 2 l0 above
+// it by 0.03 s (docs/bubble.md, session 24).
+//
+// What: a weighted least-squares quadric h(t) = a + b.t + t^T C t of the outermost particles' heights h along the
+// outward normal over their tangent coordinates t, within r_st, kappa = -2 tr C / (1 + |b|^2)^(3/2) (> 0 on a crest,
+// as for a drop; weight (1 - r^2/r_st^2)^2). The outermost particles are the free-surface ones (n < beta n0) with no
+// particle more than l0/2 above them along the normal and less than 3 l0/4 aside (the top of a water screen too): a
+// second-row particle that the number-density test flags would bend the fit by a spacing. A fit needs U + 1 points around the particle (their
+// weighted mean tangent offset below half their rms spread: a row ending at a wall or a gap is not extrapolated).
+// The other liquid particles that carry the force within r_st of an outermost one and with no gas within r_st (the
+// next rows, a row's end, a loose particle) take the mean of the fits within r_st, or no curvature where there is
+// none. These curvatures are not smoothed further. The rest (the liquid-gas interface, a liquid-liquid one) keep the
+// colour's divergence; the force's magnitude and direction (sigma kappa grad c / rho_avg) are the colour's
+// everywhere. The top row of a capillary wave reads +0.51 / +0.68 / +0.84 / +0.96 / +0.99 k^2 a at 3 / 4 / 6 / 12 /
+// 32 l0, whether the rows below move with it or not.
+//
+// What it does (docs/bubble.md, session 24): a still 6 x 3 mm tank at l0 = 0.25 mm keeps its surface (no particle 2 l0
+// above it by 0.05 s, against 44 with "colour": SurfaceTension.FittedCurvatureKeepsAFineFreeSurfaceInPlace);
+// bubble.json at 0.25 mm has 1 particle 2 l0 up by 0.03 s (62 with "colour"), at 0.5 mm 2 by 0.06 s (8). At the paper's
+// 1 mm the rise is unchanged over six runs (0.647 of the gas in one body over 0.06-0.18 s against 0.592, rise 0.128
+// against 0.130 m/s) but the bubble holds together less where it lifts the surface: 29-39 of 60 until the burst against
+// 41-44. Not the scenes' default for that reason.
+
+template <int D>
+std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(const ForceContext<D>& ctx,
+                                                                 const std::vector<Vec>& m,
+                                                                 const std::vector<char>& on) {
+  constexpr int T = D - 1;                        // tangent dimensions
+  constexpr int U = 1 + T + T * (T + 1) / 2;      // unknowns: a, b, C (upper triangle)
+  using VecU = Eigen::Matrix<double, U, 1>;
+  using MatU = Eigen::Matrix<double, U, U>;
+  const auto& p = ctx.particles;
+  const auto& nl = ctx.neighbors;
+  const std::size_t n = p.size();
+  const double rst = s_.radius * l0_, rst2 = rst * rst;
+  auto fluid = [&](std::size_t j) { return p.type[j] == ParticleType::Fluid; };
+  auto liquid = [&](std::size_t j) { return fluid(j) && is_liquid_[p.material[j]]; };
+  std::vector<char> near_gas(n, 0);
+  parallel_over(n, [&](std::size_t i) {
+    if (!on[i] || !liquid(i)) return;
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const auto j = nl.index[k];
+      if (fluid(j) && !liquid(j) && (p.x[j] - p.x[i]).squaredNorm() < rst2) { near_gas[i] = 1; return; }
+    }
+  });
+  // The outermost layer: no particle (fluid or wall) above it along the outward normal, more than l0/2 up and less
+  // than 3 l0/4 aside (a second-row particle that the number-density test flags has the top row there).
+  std::vector<char> outer(n, 0);
+  parallel_over(n, [&](std::size_t i) {
+    if (!on[i] || !liquid(i) || state_.kind[i] != 1) return;
+    const Vec u = -m[i].normalized();
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const Vec d = p.x[nl.index[k]] - p.x[i];
+      const double up = d.dot(u);
+      if (up > 0.5 * l0_ && (d - up * u).squaredNorm() < 0.5625 * l0_ * l0_) return;
+    }
+    outer[i] = 1;
+  });
+  std::vector<char> fitted(n, 0);
+  std::vector<double> kfit(n, 0.0);
+  parallel_over(n, [&](std::size_t i) {
+    if (!outer[i]) return;
+    const Vec u = -m[i].normalized();  // outward
+    Eigen::Matrix<double, D, T> tb;
+    if constexpr (D == 2) {
+      tb.col(0) = Vec(-u[1], u[0]);
+    } else {
+      Vec a0 = std::abs(u[0]) < 0.9 ? Vec::UnitX() : Vec::UnitY();
+      Vec t1 = (a0 - a0.dot(u) * u).normalized();
+      tb.col(0) = t1;
+      tb.col(1) = u.cross(t1);
+    }
+    MatU A = MatU::Zero();
+    VecU rhs = VecU::Zero();
+    int count = 0;
+    Eigen::Matrix<double, T, 1> tsum = Eigen::Matrix<double, T, 1>::Zero();
+    double t2sum = 0, wsum = 0;
+    auto add = [&](const Vec& d) {
+      const double r2 = d.squaredNorm();
+      const double w = (1.0 - r2 / rst2) * (1.0 - r2 / rst2);
+      const Eigen::Matrix<double, T, 1> t = tb.transpose() * d / l0_;  // scaled for conditioning
+      tsum += w * t;
+      t2sum += w * t.squaredNorm();
+      wsum += w;
+      VecU row;
+      row[0] = 1.0;
+      for (int q = 0; q < T; ++q) row[1 + q] = t[q];
+      int c = 1 + T;
+      for (int q = 0; q < T; ++q)
+        for (int r = q; r < T; ++r) row[c++] = (q == r ? 1.0 : 2.0) * t[q] * t[r];
+      A += w * row * row.transpose();
+      rhs += w * row * (u.dot(d) / l0_);
+      ++count;
+    };
+    add(Vec::Zero());
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const auto j = nl.index[k];
+      if (!outer[j]) continue;
+      const Vec d = p.x[j] - p.x[i];
+      if (d.squaredNorm() >= rst2) continue;
+      add(d);
+    }
+    if (count < U + 1) return;
+    // Neighbours on every side: a one-sided set (the row ending at a wall or a gap) extrapolates its quadric.
+    if (tsum.squaredNorm() > 0.25 * t2sum * wsum) return;
+    Eigen::SelfAdjointEigenSolver<MatU> es(A);
+    if (es.eigenvalues()[0] < 1e-3 * es.eigenvalues()[U - 1]) return;
+    // h / l0 in t / l0: C scales as 1 / l0.
+    const VecU c = es.eigenvectors() *
+                   (es.eigenvalues().cwiseInverse().asDiagonal() * (es.eigenvectors().transpose() * rhs));
+    double tr = 0, b2 = 0;
+    for (int q = 0; q < T; ++q) b2 += c[1 + q] * c[1 + q];
+    {
+      int idx = 1 + T;
+      for (int q = 0; q < T; ++q)
+        for (int r = q; r < T; ++r) { if (q == r) tr += c[idx]; ++idx; }
+    }
+    kfit[i] = -2.0 * tr / std::pow(1.0 + b2, 1.5) / l0_;
+    fitted[i] = 1;
+  });
+  std::vector<char> geometric(n, 0);
+  parallel_over(n, [&](std::size_t i) {
+    if (fitted[i]) { state_.kappa[i] = kfit[i]; geometric[i] = 1; return; }
+    if (!state_.kind[i] || !liquid(i) || near_gas[i]) return;
+    double s = 0;
+    int c = 0, outer_near = outer[i];
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const auto j = nl.index[k];
+      if ((p.x[j] - p.x[i]).squaredNorm() >= rst2) continue;
+      outer_near += outer[j];
+      if (!fitted[j]) continue;
+      s += kfit[j];
+      ++c;
+    }
+    if (!outer_near) return;  // not at a free surface (a liquid-liquid interface's inner rows)
+    state_.kappa[i] = c ? s / c : 0.0;
+    geometric[i] = 1;
+  });
+  return geometric;
 }
 
 template <int D>

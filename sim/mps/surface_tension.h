@@ -31,6 +31,11 @@ struct SurfaceTensionSettings {
   // (Both), or the liquid's first layer alone (Liquid, before 2026-12-24). surface_tension.cpp says why.
   enum class InterfaceLayers { Both, Liquid };
   InterfaceLayers interface_layers = InterfaceLayers::Both;
+  // csf_brackbill1992 on the free surface: the colour normal's divergence as at the liquid-gas interface (Colour),
+  // or the curvature fitted to the outermost particles' positions (Fit). surface_tension.cpp says why and what each
+  // does.
+  enum class FreeSurfaceCurvature { Colour, Fit };
+  FreeSurfaceCurvature free_surface_curvature = FreeSurfaceCurvature::Colour;
 };
 
 std::string surface_tension_model_name(SurfaceTensionSettings::Model m);  // "none", "nomura2001", ...
@@ -84,6 +89,8 @@ public:
   const InterfaceState& state() const { return state_; }
 
 private:
+  std::vector<char> fit_free_surface_curvature(const ForceContext<D>& ctx, const std::vector<Vec>& m,
+                                               const std::vector<char>& on);
   SurfaceTensionSettings s_;
   std::vector<char> is_liquid_;
   double l0_, rho_avg_;

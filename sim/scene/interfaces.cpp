@@ -60,6 +60,11 @@ void read_interfaces(const Params& root, SceneSpec& s) {
     st.fail("interface_layers",
             fmt::format("applies to the count model \"nomura2001\" only (the model is \"{}\")", t.model));
   t.interface_layers = st.choice("interface_layers", "both", {"both", "liquid"});
+  if (st.has("free_surface_curvature") && t.model != "csf_brackbill1992")
+    st.fail("free_surface_curvature",
+            fmt::format("applies to the continuum-surface-force model \"csf_brackbill1992\" only (the model is \"{}\")",
+                        t.model));
+  t.free_surface_curvature = st.choice("free_surface_curvature", "colour", {"colour", "fit"});
   st.finish();
 
   auto& b = s.bubble;
@@ -94,6 +99,8 @@ mps::SurfaceTensionSettings surface_tension_settings(const SceneSpec& s) {
   o.smooth_curvature = t.smooth_curvature;
   o.interface_layers = t.interface_layers == "liquid" ? mps::SurfaceTensionSettings::InterfaceLayers::Liquid
                                                       : mps::SurfaceTensionSettings::InterfaceLayers::Both;
+  using Curvature = mps::SurfaceTensionSettings::FreeSurfaceCurvature;
+  o.free_surface_curvature = t.free_surface_curvature == "fit" ? Curvature::Fit : Curvature::Colour;
   o.surface_threshold = s.solver.surface_threshold;
   o.re_gradient = s.solver.re_gradient;
   o.pair_mean_density = s.solver.ppe_density == mps::SolverSettings::PpeDensity::PairMean;

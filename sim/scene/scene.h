@@ -53,6 +53,7 @@ struct SurfaceTensionSpec {
   double dt_factor = 0.5;
   bool smooth_curvature = true;
   std::string interface_layers = "both";  // nomura2001 only: "both" or "liquid"
+  std::string free_surface_curvature = "colour";  // csf_brackbill1992 only: "colour" or "fit"
 };
 
 // "bubble" block: gas/liquid roles, water screen and rupture (sim/mps/water_screen.h), per-frame metrics CSV.

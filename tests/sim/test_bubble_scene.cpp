@@ -71,6 +71,14 @@ TEST(BubbleScene, KeysAreChecked) {
   bad["surface_tension"]["interface_layers"] = "liquid";
   expect_error(bad, "/surface_tension/interface_layers");
   EXPECT_EQ(test::scene_from(j).surface_tension.interface_layers, "both");
+  bad = j;  // the count model has no curvature to fit
+  bad["surface_tension"]["free_surface_curvature"] = "fit";
+  expect_error(bad, "/surface_tension/free_surface_curvature");
+  bad = j;
+  bad["surface_tension"]["model"] = "csf_brackbill1992";
+  bad["surface_tension"]["free_surface_curvature"] = "quadric";
+  expect_error(bad, "/surface_tension/free_surface_curvature");
+  EXPECT_EQ(test::scene_from(j).surface_tension.free_surface_curvature, "colour");
   bad = j;
   bad["bubble"] = nlohmann::json::object();  // one fluid only: no gas
   expect_error(bad, "/bubble/gas");

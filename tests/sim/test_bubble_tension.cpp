@@ -175,25 +175,29 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
   }
 }
 
-// A capillary wave on a flat free surface, eta = a cos(k x) with a = 0.05 l0: every water particle is moved by the
-// incompressible deep-water displacement (-sin kx, cos kx) a exp(-k depth), so the wave changes the shape and not the
-// number density, and the CSF at the bubble scenes' radius (2.1 l0) is applied once. The top row's curvature,
-// projected on cos kx, is the sinusoid's k^2 a within its discretisation error where the wave is resolved, and its
-// acceleration there points back to the flat surface. Measured (2026-12-24, session 24; kappa / (k^2 a), top-row
-// a_y / (sigma k^2 a / (rho l0))): lambda = 12 / 16 / 24 / 32 l0: 1.03 / 1.13 / 1.16 / 1.16, -0.64 / -0.71 / -0.73 /
-// -0.72; 6 and 8 l0: 0.28 and 0.67 (the colour's smoothing filters them); 3 and 4 l0: |kappa| < 0.05 k^2 a (nothing
-// bends a wave of two to four spacings back). Printed, not asserted: the same displacement of the top row alone
-// (the rows below left where they are, so the surface layer's number density changes with it) gives the opposite
-// sign, -1.1 to -1.6 k^2 a for lambda >= 12 l0: a surface particle lifted off the row below is pushed further up
-// (docs/bubble.md, session 24: the free surface's spray at fine spacings).
+// A capillary wave on a flat free surface, eta = a cos(k x) with a = 0.05 l0, and the CSF at the bubble scenes'
+// radius (2.1 l0) applied once. Two displacements: every water particle moved by the incompressible deep-water
+// field (-sin kx, cos kx) a exp(-k depth) (a wave: the shape changes, the number density does not), and the top row
+// alone moved up and down (the rows below left where they are: the surface layer thins under each crest). The top
+// row's curvature projected on cos kx is the sinusoid's k^2 a within its discretisation error where the wave is
+// resolved, and its acceleration points back to the flat surface. Measured (2026-12-24, session 24;
+// kappa / (k^2 a) and top-row a_y / (sigma k^2 a / (rho l0)) at lambda = 3 / 4 / 6 / 12 / 32 l0):
+//   "fit", both displacements alike: kappa +0.51 / +0.68 / +0.84 / +0.96 / +0.99, a_y -0.32 / -0.42 /
+//   -0.52 / -0.60 / -0.62;
+//   "colour" (the default: the divergence of the colour's normal), the wave: +0.00 / -0.04 / +0.28 / +1.03 / +1.16 (its
+//   smoothing
+//   filters waves of a few spacings and turns 4 l0 over); the top row alone: +0.02 / +0.02 / -0.32 / -1.13 / -1.53,
+//   pushed the wrong way from 6 l0 on (surface_tension.cpp; the free surface's spray at fine spacings,
+//   docs/bubble.md, session 24). Asserted for "colour" is what it does right, so that it stays comparable.
 TEST(SurfaceTension, CsfBendsACapillaryWaveBackToTheFlatSurface) {
   const double l0 = 0.001, sigma = 0.0728, W = 0.192, a = 0.05 * l0;
-  auto j = test::hydrostatic_json(2, l0, W, 0.04);
-  j["gravity"] = {0.0, 0.0};
-  j["surface_tension"] = {{"model", "csf_brackbill1992"}, {"sigma", sigma}, {"radius", 2.1}};
-  const auto scene = test::scene_from(j);
   // kappa / (k^2 a) and a_y / (sigma k^2 a / (rho l0)) on the top row, projected on cos kx, away from the walls.
-  auto response = [&](double lambda, bool whole_column) {
+  auto response = [&](const std::string& form, double lambda, bool whole_column) {
+    auto j = test::hydrostatic_json(2, l0, W, 0.04);
+    j["gravity"] = {0.0, 0.0};
+    j["surface_tension"] = {
+        {"model", "csf_brackbill1992"}, {"sigma", sigma}, {"radius", 2.1}, {"free_surface_curvature", form}};
+    const auto scene = test::scene_from(j);
     Simulation<2> sim(scene);
     auto& p = sim.solver().particles();
     double top = -1;
@@ -225,20 +229,78 @@ TEST(SurfaceTension, CsfBendsACapillaryWaveBackToTheFlatSurface) {
     return std::pair{sk / c2 / (k * k * a), sa / c2 / (sigma * k * k * a / (1000.0 * l0))};
   };
   for (const double m : {3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0}) {
-    const auto [kappa, acc] = response(m * l0, true);
-    const auto [kappa_row, acc_row] = response(m * l0, false);
-    std::printf("lambda %4.0f l0: kappa / (k^2 a) %+.3f, a_y %+.3f; top row alone: %+.3f, %+.3f\n", m, kappa, acc,
-                kappa_row, acc_row);
+    const auto [kw, aw] = response("fit", m * l0, true);
+    const auto [kr, ar] = response("fit", m * l0, false);
+    const auto [cw, caw] = response("colour", m * l0, true);
+    const auto [cr, car] = response("colour", m * l0, false);
+    std::printf("lambda %2.0f l0, kappa / (k^2 a) and a_y: fit wave %+.3f %+.3f, top row alone %+.3f %+.3f | colour "
+                "wave %+.3f %+.3f, top row alone %+.3f %+.3f\n", m, kw, aw, kr, ar, cw, caw, cr, car);
+    for (const auto& [kappa, acc] : {std::pair{kw, aw}, std::pair{kr, ar}}) {
+      EXPECT_LT(acc, -0.2) << m;   // restoring at every wavelength; measured -0.32 at 3 l0
+      EXPECT_GT(kappa, 0.4) << m;  // measured 0.51 at 3 l0
+      EXPECT_LT(kappa, 1.1) << m;  // measured <= 1.0
+      if (m >= 12) {
+        EXPECT_GT(kappa, 0.9) << m;  // measured 0.96-0.99
+      }
+    }
     if (m <= 4) {
-      EXPECT_LT(std::abs(kappa), 0.1) << m;  // measured <= 0.04
+      EXPECT_LT(std::abs(cw), 0.1) << m;  // measured <= 0.04
     } else {
-      EXPECT_LT(acc, -0.1) << m;  // restoring; measured -0.17 at 6 l0
+      EXPECT_LT(caw, -0.1) << m;  // restoring; measured -0.17 at 6 l0
     }
     if (m >= 12) {
-      EXPECT_GT(kappa, 0.9) << m;   // measured 1.03-1.16
-      EXPECT_LT(kappa, 1.3) << m;
+      EXPECT_GT(cw, 0.9) << m;  // measured 1.03-1.16
+      EXPECT_LT(cw, 1.3) << m;
     }
   }
+}
+
+// A still water surface at a fine spacing: a 6 x 3 mm tank at l0 = 0.25 mm (24 x 12 water particles, walls 2 mm
+// above the water, the bubble scenes' solver, gravity, CSF at r_st = 2.1 l0), 0.05 s. With the colour's curvature
+// the surface throws particles off from 0.005 s (first at the walls; the top row's number density reads as shape,
+// surface_tension.cpp), with the fitted one it stays where it is. Measured (2026-12-24, session 24): water particles
+// more than 2 l0 above the initial surface at 0.05 s, "colour" 44 (the highest 27.1 l0), "fit" 0 (the highest 0.3 l0).
+// (A probe of the same tank run on to 0.2 s: "fit" has 3 particles up from 0.11 s, at the walls' wetting corner;
+// docs/bubble.md, session 24.)
+TEST(SurfaceTension, FittedCurvatureKeepsAFineFreeSurfaceInPlace) {
+  const double l0 = 0.00025;
+  auto j = nlohmann::json::parse(R"({
+    "name": "still_tank", "dimension": 2, "gravity": [0, -9.81],
+    "domain": {"min": [-0.003, -0.003], "max": [0.009, 0.010]},
+    "time": {"end": 0.05, "fps": 100},
+    "materials": {"water": {"density": 1000, "viscosity": 1.0e-3}},
+    "fluid": [{"material": "water", "box": {"min": [0, 0], "max": [0.006, 0.003]}}],
+    "walls": [{"name": "tank", "shape": "tank", "min": [0, 0], "max": [0.006, 0.005], "layers": 4}],
+    "surface_tension": {"model": "csf_brackbill1992", "sigma": 0.0728}
+  })");
+  j["l0"] = l0;
+  j["solver"] = test::load_repo_scene("scenes/bubble.json").json["solver"];
+  auto lifted = [&](const std::string& form, double& highest) {
+    j["surface_tension"]["free_surface_curvature"] = form;
+    Simulation<2> sim(test::scene_from(j));
+    const auto& p = sim.solver().particles();
+    double top = -1;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
+    sim.advance_to(0.05);
+    std::size_t count = 0;
+    highest = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.type[i] != ParticleType::Fluid) continue;
+      const double h = (p.x[i][1] - top) / l0;
+      highest = std::max(highest, h);
+      count += h > 2.0;
+    }
+    return count;
+  };
+  double high_colour = 0, high_fit = 0;
+  const auto colour = lifted("colour", high_colour);
+  const auto fit = lifted("fit", high_fit);
+  std::printf("still tank at l0 = 0.25 mm, 0.05 s: particles > 2 l0 above the surface, colour %zu (highest %.1f l0), "
+              "fit %zu (highest %.1f l0)\n", colour, high_colour, fit, high_fit);
+  EXPECT_EQ(fit, 0u);
+  EXPECT_LT(high_fit, 2.0);  // measured 0.3
+  EXPECT_GE(colour, 10u);    // measured 44: the defect this form has
 }
 
 // The count model's two layers at a liquid-gas interface (interface_layers "both"), one call on the first state of

@@ -21,9 +21,9 @@ struct State {
 };
 
 template <int D>
-State<D> run(const std::string& scene, double until, int threads) {
+State<D> run(const mpsfx::SceneSpec& scene, double until, int threads) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  mpsfx::Simulation<D> sim(mpsfx::test::load_repo_scene(scene));
+  mpsfx::Simulation<D> sim(scene);
   State<D> s;
   s.steps = sim.advance_to(until).steps;
   const auto& p = sim.solver().particles();
@@ -34,8 +34,8 @@ State<D> run(const std::string& scene, double until, int threads) {
 }
 
 template <int D>
-void expect_identical(const std::string& scene, double until) {
-  const State<D> one = run<D>(scene, until, 1), two = run<D>(scene, until, 2);
+void expect_identical(const mpsfx::SceneSpec& spec, const std::string& scene, double until) {
+  const State<D> one = run<D>(spec, until, 1), two = run<D>(spec, until, 2);
   ASSERT_GT(one.steps, 10) << scene;
   ASSERT_EQ(one.steps, two.steps) << scene;
   ASSERT_EQ(one.x.size(), two.x.size()) << scene;
@@ -44,6 +44,11 @@ void expect_identical(const std::string& scene, double until) {
     ASSERT_EQ(one.v[i], two.v[i]) << scene << " particle " << i;
     ASSERT_EQ(one.p[i], two.p[i]) << scene << " particle " << i;
   }
+}
+
+template <int D>
+void expect_identical(const std::string& scene, double until) {
+  expect_identical<D>(mpsfx::test::load_repo_scene(scene), scene, until);
 }
 
 }  // namespace
@@ -62,4 +67,11 @@ TEST(Determinism, BubbleIsBitIdenticalOnOneAndTwoThreads) { expect_identical<2>(
 // The count model's passes (its liquid-gas interface shares the force with the gas's first layer since session 23).
 TEST(Determinism, CountModelBubbleIsBitIdenticalOnOneAndTwoThreads) {
   expect_identical<2>("scenes/bubble_nomura.json", 0.01);
+}
+
+// CSF with the curvature fitted on the free surface (surface_tension.free_surface_curvature "fit").
+TEST(Determinism, FittedFreeSurfaceCurvatureIsBitIdenticalOnOneAndTwoThreads) {
+  auto j = mpsfx::test::load_repo_scene("scenes/bubble.json").json;
+  j["surface_tension"]["free_surface_curvature"] = "fit";
+  expect_identical<2>(mpsfx::test::scene_from(j), "scenes/bubble.json with fit", 0.01);
 }
