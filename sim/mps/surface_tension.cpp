@@ -418,17 +418,17 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
 // it by 0.03 s (docs/bubble.md, session 24).
 //
 // What: a weighted least-squares quadric h(t) = a + b.t + t^T C t of the outermost particles' heights h along the
-// outward normal over their tangent coordinates t, within r_st, kappa = -2 tr C / (1 + |b|^2)^(3/2) (> 0 on a crest,
-// as for a drop; weight (1 - r^2/r_st^2)^2). The outermost particles are the free-surface ones (n < beta n0) with no
+// outward normal over their tangent coordinates t, within r_st, kappa = -2 tr C / (1 + |b|^2)^(3/2) (> 0 on a crest, as
+// for a drop; weight (1 - r^2/r_st^2)^2). The outermost particles are the free-surface ones (n < beta n0) with no
 // particle more than l0/2 above them along the normal and less than 3 l0/4 aside (the top of a water screen too): a
-// second-row particle that the number-density test flags would bend the fit by a spacing. A fit needs U + 1 points around the particle (their
-// weighted mean tangent offset below half their rms spread: a row ending at a wall or a gap is not extrapolated).
-// The other liquid particles that carry the force within r_st of an outermost one and with no gas within r_st (the
-// next rows, a row's end, a loose particle) take the mean of the fits within r_st, or no curvature where there is
-// none. These curvatures are not smoothed further. The rest (the liquid-gas interface, a liquid-liquid one) keep the
-// colour's divergence; the force's magnitude and direction (sigma kappa grad c / rho_avg) are the colour's
-// everywhere. The top row of a capillary wave reads +0.51 / +0.68 / +0.84 / +0.96 / +0.99 k^2 a at 3 / 4 / 6 / 12 /
-// 32 l0, whether the rows below move with it or not.
+// second-row particle that the number-density test flags would bend the fit by a spacing. A fit needs U + 1 points
+// around the particle (their weighted mean tangent offset below half their rms spread: a row ending at a wall or a gap
+// is not extrapolated). The other liquid particles that carry the force within r_st of an outermost one and with no gas
+// within r_st (the next rows, a row's end, a loose particle) take the mean of the fits within r_st, or no curvature
+// where there is none. These curvatures are not smoothed further. The rest (the liquid-gas interface, a liquid-liquid
+// one) keep the colour's divergence; the force's magnitude and direction (sigma kappa grad c / rho_avg) are the
+// colour's everywhere. The top row of a capillary wave reads +0.51 / +0.68 / +0.84 / +0.96 / +0.99 k^2 a at 3 / 4 / 6 /
+// 12 / 32 l0, whether the rows below move with it or not.
 //
 // What it does (docs/bubble.md, session 24): a still 6 x 3 mm tank at l0 = 0.25 mm keeps its surface (no particle 2 l0
 // above it by 0.05 s, against 44 with "colour": SurfaceTension.FittedCurvatureKeepsAFineFreeSurfaceInPlace);
