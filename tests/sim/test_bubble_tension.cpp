@@ -1,7 +1,7 @@
 // Surface tension models against closed-form theory (../shared/refs/surface_tension_laplace_oscillation.csv):
-// lens geometry of the count model, zero force on a flat surface, the Young-Laplace jump of static drops for
-// three radii, the mode-2 period of an oscillating drop (Lamb), a square drop relaxing to a circle, and the
-// capillary time-step limit.
+// lens geometry of the count model, zero force on a flat surface, a capillary wave's curvature and a still fine
+// surface kept in place (CSF), the Young-Laplace jump of static drops for three radii, the mode-2 period of an
+// oscillating drop (Lamb), a square drop relaxing to a circle, and the capillary time-step limit.
 #include <cstdio>
 #include <limits>
 #include <numbers>
@@ -182,12 +182,11 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
 // row's curvature projected on cos kx is the sinusoid's k^2 a within its discretisation error where the wave is
 // resolved, and its acceleration points back to the flat surface. Measured (2026-12-24, session 24;
 // kappa / (k^2 a) and top-row a_y / (sigma k^2 a / (rho l0)) at lambda = 3 / 4 / 6 / 12 / 32 l0):
-//   "fit", both displacements alike: kappa +0.51 / +0.68 / +0.84 / +0.96 / +0.99, a_y -0.32 / -0.42 /
-//   -0.52 / -0.60 / -0.62;
-//   "colour" (the default: the divergence of the colour's normal), the wave: +0.00 / -0.04 / +0.28 / +1.03 / +1.16 (its
-//   smoothing
-//   filters waves of a few spacings and turns 4 l0 over); the top row alone: +0.02 / +0.02 / -0.32 / -1.13 / -1.53,
-//   pushed the wrong way from 6 l0 on (surface_tension.cpp; the free surface's spray at fine spacings,
+//   "fit", both displacements alike: kappa +0.51 / +0.68 / +0.84 / +0.96 / +0.99, a_y -0.32 / -0.42 / -0.52 / -0.60 /
+//   -0.62;
+//   "colour" (the default: the divergence of the colour's normal), the wave: +0.00 / -0.04 / +0.28 / +1.03 / +1.16
+//   (its smoothing filters waves of a few spacings and turns 4 l0 over); the top row alone: +0.02 / +0.02 / -0.32 /
+//   -1.13 / -1.53, pushed the wrong way from 6 l0 on (surface_tension.cpp; the free surface's spray at fine spacings,
 //   docs/bubble.md, session 24). Asserted for "colour" is what it does right, so that it stays comparable.
 TEST(SurfaceTension, CsfBendsACapillaryWaveBackToTheFlatSurface) {
   const double l0 = 0.001, sigma = 0.0728, W = 0.192, a = 0.05 * l0;
