@@ -254,6 +254,59 @@ TEST(SurfaceTension, CsfBendsACapillaryWaveBackToTheFlatSurface) {
   }
 }
 
+// The fitted curvature in 3D (a quadric over two tangent coordinates): a cylindrical capillary wave eta = a cos(k x),
+// a = 0.05 l0, on a 48 x 12 x 16 l0 block's top face, either every particle moved by the incompressible field or
+// the top layer alone; the top layer's curvature projected on cos kx, away from the walls. Measured (2026-12-24,
+// session 24): kappa / (k^2 a) +0.97 / +0.99 at lambda = 12 / 24 l0 for both (the colour's divergence: the wave
+// +1.02 / +1.10, the top layer alone -1.17 / -1.46: pushed the wrong way as in 2D).
+TEST(SurfaceTension, FittedCurvatureOfACapillaryWaveIn3D) {
+  const double l0 = 0.001, W = 0.048, a = 0.05 * l0;
+  auto j = test::hydrostatic_json(3, l0, W, 0.012, 0.016);
+  j["gravity"] = {0.0, 0.0, 0.0};
+  j["surface_tension"] = {
+      {"model", "csf_brackbill1992"}, {"sigma", 0.0728}, {"radius", 2.1}, {"free_surface_curvature", "fit"}};
+  const auto scene = test::scene_from(j);
+  for (const bool whole_column : {true, false})
+    for (const double m : {12.0, 24.0}) {
+      Simulation<3> sim(scene);
+      auto& p = sim.solver().particles();
+      double top = -1;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
+      const double k = 2 * std::numbers::pi / (m * l0);
+      std::vector<std::size_t> row;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.type[i] != ParticleType::Fluid) continue;
+        const double x = p.x[i][0], z = p.x[i][2], depth = top - p.x[i][1], decay = a * std::exp(-k * depth);
+        const bool in_top = depth < 0.1 * l0;
+        if (in_top && x > 0.012 && x < W - 0.012 && z > 0.004 && z < 0.012) row.push_back(i);
+        if (!whole_column && !in_top) continue;
+        p.x[i][1] += decay * std::cos(k * x);
+        if (whole_column) p.x[i][0] -= decay * std::sin(k * x);
+      }
+      sim.solver().build_neighbors();
+      sim.solver().compute_number_density();
+      const auto mats = material_props(scene);
+      auto force = mps::make_surface_tension<3>(surface_tension_settings(scene), mats, scene.l0);
+      std::vector<Eigen::Vector3d> acc(p.size(), Eigen::Vector3d::Zero());
+      const mps::ForceContext<3> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
+                                     sim.solver().lattice_lap(), scene.l0, 1e-3};
+      force->accelerate(ctx, acc);
+      const auto& state = static_cast<mps::SurfaceTension_Brackbill1992<3>*>(force.get())->state();
+      double sk = 0, c2 = 0;
+      for (const auto i : row) {
+        const double c = std::cos(k * (p.x[i][0] + a * std::sin(k * p.x[i][0])));
+        sk += state.kappa[i] * c;
+        c2 += c * c;
+      }
+      const double kappa = sk / c2 / (k * k * a);
+      std::printf("3D capillary wave, lambda %.0f l0, %s: fitted kappa / (k^2 a) %+.3f over %zu top particles\n", m,
+                  whole_column ? "the wave" : "the top layer alone", kappa, row.size());
+      EXPECT_GT(kappa, 0.85) << m;
+      EXPECT_LT(kappa, 1.1) << m;
+    }
+}
+
 // A still water surface at a fine spacing: a 6 x 3 mm tank at l0 = 0.25 mm (24 x 12 water particles, walls 2 mm
 // above the water, the bubble scenes' solver, gravity, CSF at r_st = 2.1 l0), 0.05 s. With the colour's curvature
 // the surface throws particles off from 0.005 s (first at the walls; the top row's number density reads as shape,
