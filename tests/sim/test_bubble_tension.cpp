@@ -3,6 +3,7 @@
 // surface kept in place (CSF), the Young-Laplace jump of static drops for three radii, the mode-2 period of an
 // oscillating drop (Lamb), a square drop relaxing to a circle, and the capillary time-step limit.
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -121,6 +122,56 @@ StaticDrop run_two_fluid_static_drop(const std::string& model, const std::string
   return r;
 }
 
+// A small-amplitude capillary wave eta = a cos(k x) on the flat top of a still block (scene: no gravity, CSF), the
+// force applied once: every fluid particle moved by the incompressible deep-water field (-sin kx, cos kx) a
+// exp(-k depth) (whole_column), or the top layer alone moved up and down. Returns the top layer's curvature and
+// vertical acceleration projected on cos kx over the top particles at which `measured(x)` holds, as kappa / (k^2 a)
+// and a_y / (sigma k^2 a / (rho l0)) with rho = 1000.
+struct WaveResponse {
+  double kappa = 0, accel = 0;
+};
+
+template <int D>
+WaveResponse capillary_wave_response(const SceneSpec& scene, double lambda, double a, bool whole_column,
+                                     const std::function<bool(const Eigen::Matrix<double, D, 1>&)>& measured) {
+  const double l0 = scene.l0;
+  Simulation<D> sim(scene);
+  auto& p = sim.solver().particles();
+  double top = -1;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
+  const double k = 2 * std::numbers::pi / lambda;
+  std::vector<std::size_t> row;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.type[i] != ParticleType::Fluid) continue;
+    const double x = p.x[i][0], depth = top - p.x[i][1], decay = a * std::exp(-k * depth);
+    const bool in_top_row = depth < 0.1 * l0;
+    if (in_top_row && measured(p.x[i])) row.push_back(i);
+    if (!whole_column && !in_top_row) continue;
+    p.x[i][1] += decay * std::cos(k * x);
+    if (whole_column) p.x[i][0] -= decay * std::sin(k * x);
+  }
+  sim.solver().build_neighbors();
+  sim.solver().compute_number_density();
+  const auto mats = material_props(scene);
+  auto force = mps::make_surface_tension<D>(surface_tension_settings(scene), mats, l0);
+  std::vector<Eigen::Matrix<double, D, 1>> acc(p.size(), Eigen::Matrix<double, D, 1>::Zero());
+  const mps::ForceContext<D> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
+                                 sim.solver().lattice_lap(), l0, 1e-3};
+  force->accelerate(ctx, acc);
+  const auto& state = static_cast<mps::SurfaceTension_Brackbill1992<D>*>(force.get())->state();
+  double sk = 0, sa = 0, c2 = 0;
+  for (const auto i : row) {
+    // The displaced particle's own phase: x moved by at most a.
+    const double c = std::cos(k * (p.x[i][0] + a * std::sin(k * p.x[i][0])));
+    sk += state.kappa[i] * c;
+    sa += acc[i][1] * c;
+    c2 += c * c;
+  }
+  return {sk / c2 / (k * k * a), sa / c2 / (scene.surface_tension.sigma * k * k * a / (1000.0 * l0))};
+}
+
+
 }  // namespace
 
 TEST(SurfaceTensionGeometry, LensFractionAndInverse) {
@@ -190,42 +241,15 @@ TEST(SurfaceTension, FlatSurfaceFeelsNoForce) {
 //   docs/bubble.md, session 24). Asserted for "colour" is what it does right, so that it stays comparable.
 TEST(SurfaceTension, CsfBendsACapillaryWaveBackToTheFlatSurface) {
   const double l0 = 0.001, sigma = 0.0728, W = 0.192, a = 0.05 * l0;
-  // kappa / (k^2 a) and a_y / (sigma k^2 a / (rho l0)) on the top row, projected on cos kx, away from the walls.
+  // On the top row away from the walls.
   auto response = [&](const std::string& form, double lambda, bool whole_column) {
     auto j = test::hydrostatic_json(2, l0, W, 0.04);
     j["gravity"] = {0.0, 0.0};
     j["surface_tension"] = {
         {"model", "csf_brackbill1992"}, {"sigma", sigma}, {"radius", 2.1}, {"free_surface_curvature", form}};
-    const auto scene = test::scene_from(j);
-    Simulation<2> sim(scene);
-    auto& p = sim.solver().particles();
-    double top = -1;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
-    const double k = 2 * std::numbers::pi / lambda;
-    std::vector<std::size_t> row;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (p.type[i] != ParticleType::Fluid) continue;
-      const double x = p.x[i][0], depth = top - p.x[i][1], decay = a * std::exp(-k * depth);
-      const bool in_top_row = depth < 0.1 * l0;
-      if (in_top_row && x > 0.05 && x < W - 0.05) row.push_back(i);
-      if (!whole_column && !in_top_row) continue;
-      p.x[i][1] += decay * std::cos(k * x);
-      if (whole_column) p.x[i][0] -= decay * std::sin(k * x);
-    }
-    sim.solver().build_neighbors();
-    sim.solver().compute_number_density();
-    const auto [force, acc] = tension_now(scene, sim);
-    const auto& state = static_cast<mps::SurfaceTension_Brackbill1992<2>*>(force.get())->state();
-    double sk = 0, sa = 0, c2 = 0;
-    for (const auto i : row) {
-      // The displaced particle's own phase: x moved by at most 0.05 l0.
-      const double c = std::cos(k * (p.x[i][0] + a * std::sin(k * p.x[i][0])));
-      sk += state.kappa[i] * c;
-      sa += acc[i][1] * c;
-      c2 += c * c;
-    }
-    return std::pair{sk / c2 / (k * k * a), sa / c2 / (sigma * k * k * a / (1000.0 * l0))};
+    const auto r = capillary_wave_response<2>(test::scene_from(j), lambda, a, whole_column,
+                                              [&](const Eigen::Vector2d& x) { return x[0] > 0.05 && x[0] < W - 0.05; });
+    return std::pair{r.kappa, r.accel};
   };
   for (const double m : {3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0}) {
     const auto [kw, aw] = response("fit", m * l0, true);
@@ -268,40 +292,12 @@ TEST(SurfaceTension, FittedCurvatureOfACapillaryWaveIn3D) {
   const auto scene = test::scene_from(j);
   for (const bool whole_column : {true, false})
     for (const double m : {12.0, 24.0}) {
-      Simulation<3> sim(scene);
-      auto& p = sim.solver().particles();
-      double top = -1;
-      for (std::size_t i = 0; i < p.size(); ++i)
-        if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
-      const double k = 2 * std::numbers::pi / (m * l0);
-      std::vector<std::size_t> row;
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        if (p.type[i] != ParticleType::Fluid) continue;
-        const double x = p.x[i][0], z = p.x[i][2], depth = top - p.x[i][1], decay = a * std::exp(-k * depth);
-        const bool in_top = depth < 0.1 * l0;
-        if (in_top && x > 0.012 && x < W - 0.012 && z > 0.004 && z < 0.012) row.push_back(i);
-        if (!whole_column && !in_top) continue;
-        p.x[i][1] += decay * std::cos(k * x);
-        if (whole_column) p.x[i][0] -= decay * std::sin(k * x);
-      }
-      sim.solver().build_neighbors();
-      sim.solver().compute_number_density();
-      const auto mats = material_props(scene);
-      auto force = mps::make_surface_tension<3>(surface_tension_settings(scene), mats, scene.l0);
-      std::vector<Eigen::Vector3d> acc(p.size(), Eigen::Vector3d::Zero());
-      const mps::ForceContext<3> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
-                                     sim.solver().lattice_lap(), scene.l0, 1e-3};
-      force->accelerate(ctx, acc);
-      const auto& state = static_cast<mps::SurfaceTension_Brackbill1992<3>*>(force.get())->state();
-      double sk = 0, c2 = 0;
-      for (const auto i : row) {
-        const double c = std::cos(k * (p.x[i][0] + a * std::sin(k * p.x[i][0])));
-        sk += state.kappa[i] * c;
-        c2 += c * c;
-      }
-      const double kappa = sk / c2 / (k * k * a);
-      std::printf("3D capillary wave, lambda %.0f l0, %s: fitted kappa / (k^2 a) %+.3f over %zu top particles\n", m,
-                  whole_column ? "the wave" : "the top layer alone", kappa, row.size());
+      const double kappa =
+          capillary_wave_response<3>(scene, m * l0, a, whole_column, [&](const Eigen::Vector3d& x) {
+            return x[0] > 0.012 && x[0] < W - 0.012 && x[2] > 0.004 && x[2] < 0.012;
+          }).kappa;
+      std::printf("3D capillary wave, lambda %.0f l0, %s: fitted kappa / (k^2 a) %+.3f\n", m,
+                  whole_column ? "the wave" : "the top layer alone", kappa);
       EXPECT_GT(kappa, 0.85) << m;
       EXPECT_LT(kappa, 1.1) << m;
     }
