@@ -423,19 +423,21 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
 // particle more than l0/2 above them along the normal and less than 3 l0/4 aside (the top of a water screen too): a
 // second-row particle that the number-density test flags would bend the fit by a spacing. A fit needs U + 1 points
 // around the particle (their weighted mean tangent offset below half their rms spread: a row ending at a wall or a gap
-// is not extrapolated). The other liquid particles that carry the force within r_st of an outermost one and with no gas
-// within r_st (the next rows, a row's end, a loose particle) take the mean of the fits within r_st, or no curvature
-// where there is none. These curvatures are not smoothed further. The rest (the liquid-gas interface, a liquid-liquid
-// one) keep the colour's divergence; the force's magnitude and direction (sigma kappa grad c / rho_avg) are the
-// colour's everywhere. The top row of a capillary wave reads +0.51 / +0.68 / +0.84 / +0.96 / +0.99 k^2 a at 3 / 4 / 6 /
-// 12 / 32 l0, whether the rows below move with it or not.
+// is not extrapolated). An outermost particle without a fit of its own (a row's end, a particle standing out of the
+// surface, a loose one) gets no curvature. The other liquid particles that carry the force, with no gas within r_st,
+// take the mean of the fits within r_st (the next rows) where an outermost particle is within r_st, or none; where
+// none is, they carry no force. These curvatures are not smoothed further. The liquid-gas interface keeps the colour's
+// divergence; the force's magnitude and direction (sigma kappa grad c / rho_avg) are the colour's everywhere. The top
+// row of a capillary wave reads +0.51 / +0.68 / +0.84 / +0.96 / +0.99 k^2 a at 3 / 4 / 6 / 12 / 32 l0, whether the rows
+// below move with it or not.
 //
-// What it does (docs/bubble.md, session 24): a still 6 x 3 mm tank at l0 = 0.25 mm keeps its surface (no particle 2 l0
-// above it by 0.05 s, against 44 with "colour": SurfaceTension.FittedCurvatureKeepsAFineFreeSurfaceInPlace);
-// bubble.json at 0.25 mm has 1 particle 2 l0 up by 0.03 s (62 with "colour"), at 0.5 mm 2 by 0.06 s (8). At the paper's
-// 1 mm the rise is unchanged over six runs (0.647 of the gas in one body over 0.06-0.18 s against 0.592, rise 0.128
-// against 0.130 m/s) but the bubble holds together less where it lifts the surface: 29-39 of 60 until the burst against
-// 41-44. Not the scenes' default for that reason.
+// What it does (docs/bubble.md, sessions 24-25): still tanks at l0 = 0.25 mm keep their surfaces (no particle 2 l0
+// above it in a 6 x 3 mm tank by 0.2 s or a 24 x 3 mm one by 0.06 s; "colour" throws 44 off the 6 mm tank by 0.05 s:
+// SurfaceTension.FittedCurvatureKeepsAFineFreeSurfaceInPlace). Session 24's form, which kept the colour's divergence
+// where no outermost particle is within r_st and gave an outermost particle without a fit the mean of the fits beside
+// it, kept the 6 mm tank only to 0.05 s (57 particles up by 0.16 s, from kappa l0 up to 0.6 in the walls' interior
+// rows) and threw 62 off the 24 mm tank by 0.06 s. At the paper's 1 mm (BubbleRise's three Courant numbers) the
+// bubble keeps 36 / 41 / 27 of 60 together until the burst against the colour's 41 / 42 / 44. Not the scenes' default.
 
 template <int D>
 std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(const ForceContext<D>& ctx,
@@ -538,6 +540,9 @@ std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(co
   parallel_over(n, [&](std::size_t i) {
     if (fitted[i]) { state_.kappa[i] = kfit[i]; geometric[i] = 1; return; }
     if (!state_.kind[i] || !liquid(i) || near_gas[i]) return;
+    // An outermost particle without a fit of its own (a row's end, a particle standing out of the surface or
+    // loose): no curvature. The fits beside a particle that stands out bend the other way.
+    if (outer[i]) { state_.kappa[i] = 0.0; geometric[i] = 1; return; }
     double s = 0;
     int c = 0, outer_near = outer[i];
     for (auto k = nl.begin(i); k < nl.end(i); ++k) {
@@ -548,7 +553,9 @@ std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(co
       s += kfit[j];
       ++c;
     }
-    if (!outer_near) return;  // not at a free surface (a liquid-liquid interface's inner rows)
+    // No free surface and no gas within r_st: the colour's gradient there comes from the walls or the particles'
+    // disorder, not from an interface, and its divergence is noise (kappa l0 up to 0.6 at the walls of a still tank).
+    if (!outer_near) { state_.kind[i] = 0; return; }
     state_.kappa[i] = c ? s / c : 0.0;
     geometric[i] = 1;
   });

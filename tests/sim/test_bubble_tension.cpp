@@ -303,34 +303,36 @@ TEST(SurfaceTension, FittedCurvatureOfACapillaryWaveIn3D) {
     }
 }
 
-// A still water surface at a fine spacing: a 6 x 3 mm tank at l0 = 0.25 mm (24 x 12 water particles, walls 2 mm
-// above the water, the bubble scenes' solver, gravity, CSF at r_st = 2.1 l0), 0.05 s. With the colour's curvature
-// the surface throws particles off from 0.005 s (first at the walls; the top row's number density reads as shape,
-// surface_tension.cpp), with the fitted one it stays where it is. Measured (2026-12-24, session 24): water particles
-// more than 2 l0 above the initial surface at 0.05 s, "colour" 44 (the highest 27.1 l0), "fit" 0 (the highest 0.3 l0).
-// (A probe of the same tank run on to 0.2 s: "fit" has 3 particles up from 0.11 s, at the walls' wetting corner;
-// docs/bubble.md, session 24.)
+// A still water surface at a fine spacing: tanks 6 x 3 mm and 24 x 3 mm at l0 = 0.25 mm (24 and 96 x 12 water
+// particles, walls 2 mm above the water, the bubble scenes' solver, gravity, CSF at r_st = 2.1 l0). With the colour's
+// curvature the surface throws particles off from 0.005 s (first at the walls; the top row's number density reads as
+// shape, surface_tension.cpp); with the fitted one it stays where it is. Measured (2026-12-24, session 25): water
+// particles more than 2 l0 above the initial surface, "colour" 44 in the 6 mm tank at 0.05 s (the highest 27.1 l0);
+// "fit" 0 in the 6 mm tank at 0.2 s and in the 24 mm tank at 0.06 s (the highest 0.7 / 0.8 l0). Session 24's fit,
+// which kept the colour's divergence where no outermost particle is within r_st and gave an outermost particle without
+// a fit of its own the mean of the fits beside it, had 0 in the 6 mm tank at 0.05 s but 57 by 0.16 s (from the walls'
+// interior rows, kappa l0 up to 0.6) and 62 in the 24 mm tank at 0.06 s (docs/bubble.md, session 25).
 TEST(SurfaceTension, FittedCurvatureKeepsAFineFreeSurfaceInPlace) {
   const double l0 = 0.00025;
-  auto j = nlohmann::json::parse(R"({
-    "name": "still_tank", "dimension": 2, "gravity": [0, -9.81],
-    "domain": {"min": [-0.003, -0.003], "max": [0.009, 0.010]},
-    "time": {"end": 0.05, "fps": 100},
-    "materials": {"water": {"density": 1000, "viscosity": 1.0e-3}},
-    "fluid": [{"material": "water", "box": {"min": [0, 0], "max": [0.006, 0.003]}}],
-    "walls": [{"name": "tank", "shape": "tank", "min": [0, 0], "max": [0.006, 0.005], "layers": 4}],
-    "surface_tension": {"model": "csf_brackbill1992", "sigma": 0.0728}
-  })");
-  j["l0"] = l0;
-  j["solver"] = test::load_repo_scene("scenes/bubble.json").json["solver"];
-  auto lifted = [&](const std::string& form, double& highest) {
+  auto lifted = [&](double width, double until, const std::string& form, double& highest) {
+    auto j = nlohmann::json::parse(R"({
+      "name": "still_tank", "dimension": 2, "gravity": [0, -9.81],
+      "materials": {"water": {"density": 1000, "viscosity": 1.0e-3}},
+      "surface_tension": {"model": "csf_brackbill1992", "sigma": 0.0728}
+    })");
+    j["l0"] = l0;
+    j["domain"] = {{"min", {-0.003, -0.003}}, {"max", {width + 0.003, 0.010}}};
+    j["time"] = {{"end", until}, {"fps", 100}};
+    j["fluid"] = {{{"material", "water"}, {"box", {{"min", {0, 0}}, {"max", {width, 0.003}}}}}};
+    j["walls"] = {{{"name", "tank"}, {"shape", "tank"}, {"min", {0, 0}}, {"max", {width, 0.005}}, {"layers", 4}}};
+    j["solver"] = test::load_repo_scene("scenes/bubble.json").json["solver"];
     j["surface_tension"]["free_surface_curvature"] = form;
     Simulation<2> sim(test::scene_from(j));
     const auto& p = sim.solver().particles();
     double top = -1;
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.type[i] == ParticleType::Fluid) top = std::max(top, p.x[i][1]);
-    sim.advance_to(0.05);
+    sim.advance_to(until);
     std::size_t count = 0;
     highest = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -339,16 +341,16 @@ TEST(SurfaceTension, FittedCurvatureKeepsAFineFreeSurfaceInPlace) {
       highest = std::max(highest, h);
       count += h > 2.0;
     }
+    std::printf("still %.0f mm tank at l0 = 0.25 mm, %s, %.2f s: %zu particles > 2 l0 above the surface (highest "
+                "%.1f l0)\n", width * 1e3, form.c_str(), until, count, highest);
     return count;
   };
-  double high_colour = 0, high_fit = 0;
-  const auto colour = lifted("colour", high_colour);
-  const auto fit = lifted("fit", high_fit);
-  std::printf("still tank at l0 = 0.25 mm, 0.05 s: particles > 2 l0 above the surface, colour %zu (highest %.1f l0), "
-              "fit %zu (highest %.1f l0)\n", colour, high_colour, fit, high_fit);
-  EXPECT_EQ(fit, 0u);
-  EXPECT_LT(high_fit, 2.0);  // measured 0.3
-  EXPECT_GE(colour, 10u);    // measured 44: the defect this form has
+  double high = 0;
+  EXPECT_GE(lifted(0.006, 0.05, "colour", high), 10u);  // measured 44: the defect this form has
+  EXPECT_EQ(lifted(0.006, 0.2, "fit", high), 0u);
+  EXPECT_LT(high, 1.5);  // measured 0.7
+  EXPECT_EQ(lifted(0.024, 0.06, "fit", high), 0u);
+  EXPECT_LT(high, 1.5);  // measured 0.8
 }
 
 // The count model's two layers at a liquid-gas interface (interface_layers "both"), one call on the first state of
