@@ -438,8 +438,9 @@ void SurfaceTension_Brackbill1992<D>::accelerate(const ForceContext<D>& ctx, std
 // it, kept the 6 mm tank only to 0.05 s (57 particles up by 0.16 s, from kappa l0 up to 0.6 in the walls' interior
 // rows) and threw 62 off the 24 mm tank by 0.06 s. bubble_fine.json (0.25 mm) uses it: no loose water before 0.2 s
 // against a spray from the walls from 0.01 s with "colour", the gas as much in one body. At the paper's 1 mm the bubble
-// keeps less of its gas together between the surface and the burst (30.0 against 37.2 of 60 over nine Courant numbers;
-// BubbleRise's three: 36 / 41 / 27 against 41 / 42 / 44) and, at every spacing, bursts later: bubble.json keeps "colour".
+// keeps less of its gas together between the surface and the burst (30.0 against 37.2 of 60 over nine Courant
+// numbers; BubbleRise's three: 36 / 41 / 27 against 41 / 42 / 44) and at every spacing bursts later: bubble.json keeps
+// "colour".
 
 template <int D>
 std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(const ForceContext<D>& ctx,
