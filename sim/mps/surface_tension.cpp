@@ -547,7 +547,7 @@ std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(co
     // loose): no curvature. The fits beside a particle that stands out bend the other way.
     if (outer[i]) { state_.kappa[i] = 0.0; geometric[i] = 1; return; }
     double s = 0;
-    int c = 0, outer_near = outer[i];
+    int c = 0, outer_near = 0;
     for (auto k = nl.begin(i); k < nl.end(i); ++k) {
       const auto j = nl.index[k];
       if ((p.x[j] - p.x[i]).squaredNorm() >= rst2) continue;
