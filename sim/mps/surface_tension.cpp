@@ -468,7 +468,7 @@ std::vector<char> SurfaceTension_Brackbill1992<D>::fit_free_surface_curvature(co
   // than 3 l0/4 aside (a second-row particle that the number-density test flags has the top row there).
   std::vector<char> outer(n, 0);
   parallel_over(n, [&](std::size_t i) {
-    if (!on[i] || !liquid(i) || state_.kind[i] != 1) return;
+    if (state_.kind[i] != 1) return;  // liquid on the free surface (kind 1 is set only there)
     const Vec u = -m[i].normalized();
     for (auto k = nl.begin(i); k < nl.end(i); ++k) {
       const Vec d = p.x[nl.index[k]] - p.x[i];

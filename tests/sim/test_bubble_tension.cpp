@@ -73,16 +73,18 @@ StaticDrop run_static_drop(const std::string& model, double R, double l0, double
 
 // The scene's tension model applied once to the simulation's current particles (no step): the model and the
 // accelerations it adds.
+template <int D = 2>
 struct TensionAt {
-  std::unique_ptr<mps::ForceModel<2>> force;
-  std::vector<Eigen::Vector2d> acc;
+  std::unique_ptr<mps::ForceModel<D>> force;
+  std::vector<Eigen::Matrix<double, D, 1>> acc;
 };
-TensionAt tension_now(const SceneSpec& scene, const Simulation<2>& sim) {
+template <int D = 2>
+TensionAt<D> tension_now(const SceneSpec& scene, const Simulation<D>& sim) {
   const auto& p = sim.solver().particles();
   const auto mats = material_props(scene);
-  TensionAt t{mps::make_surface_tension<2>(surface_tension_settings(scene), mats, scene.l0),
-              std::vector<Eigen::Vector2d>(p.size(), Eigen::Vector2d::Zero())};
-  const mps::ForceContext<2> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
+  TensionAt<D> t{mps::make_surface_tension<D>(surface_tension_settings(scene), mats, scene.l0),
+                 std::vector<Eigen::Matrix<double, D, 1>>(p.size(), Eigen::Matrix<double, D, 1>::Zero())};
+  const mps::ForceContext<D> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
                                  sim.solver().lattice_lap(), scene.l0, 1e-3};
   t.force->accelerate(ctx, t.acc);
   return t;
@@ -153,12 +155,7 @@ WaveResponse capillary_wave_response(const SceneSpec& scene, double lambda, doub
   }
   sim.solver().build_neighbors();
   sim.solver().compute_number_density();
-  const auto mats = material_props(scene);
-  auto force = mps::make_surface_tension<D>(surface_tension_settings(scene), mats, l0);
-  std::vector<Eigen::Matrix<double, D, 1>> acc(p.size(), Eigen::Matrix<double, D, 1>::Zero());
-  const mps::ForceContext<D> ctx{p, sim.solver().neighbors(), mats, sim.solver().lattice_n(),
-                                 sim.solver().lattice_lap(), l0, 1e-3};
-  force->accelerate(ctx, acc);
+  const auto [force, acc] = tension_now<D>(scene, sim);
   const auto& state = static_cast<mps::SurfaceTension_Brackbill1992<D>*>(force.get())->state();
   double sk = 0, sa = 0, c2 = 0;
   for (const auto i : row) {
@@ -170,7 +167,6 @@ WaveResponse capillary_wave_response(const SceneSpec& scene, double lambda, doub
   }
   return {sk / c2 / (k * k * a), sa / c2 / (scene.surface_tension.sigma * k * k * a / (1000.0 * l0))};
 }
-
 
 }  // namespace
 
