@@ -16,6 +16,7 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include "sim/scene/scene.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/params.h"
@@ -32,13 +33,6 @@ namespace fs = std::filesystem;
 namespace mpsfx::surface {
 
 namespace {
-
-std::string file_safe(const std::string& name) {
-  std::string s = name.empty() ? std::string("unnamed") : name;
-  for (char& c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) c = '_';
-  return s;
-}
 
 bool surfaced_kind(const std::string& kind) { return kind != "wall"; }
 
@@ -78,13 +72,13 @@ std::size_t remove_foreign_outputs(const fs::path& dir, const std::set<std::stri
 }
 
 fs::path mesh_path(const fs::path& dir, const std::string& material, int frame) {
-  return dir / "mesh" / fmt::format("{}_{:04d}.ply", file_safe(material), frame);
+  return dir / "mesh" / fmt::format("{}_{:04d}.ply", file_safe_name(material), frame);
 }
 fs::path level_set_path(const fs::path& dir, const std::string& material, int frame) {
-  return dir / "levelset" / fmt::format("{}_{:04d}.vdb", file_safe(material), frame);
+  return dir / "levelset" / fmt::format("{}_{:04d}.vdb", file_safe_name(material), frame);
 }
 fs::path solid_path(const fs::path& dir, const std::string& solid, int frame) {
-  return dir / "mesh" / fmt::format("solid_{}_{:04d}.ply", file_safe(solid), frame);
+  return dir / "mesh" / fmt::format("solid_{}_{:04d}.ply", file_safe_name(solid), frame);
 }
 
 SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<FrameRecord>& frames,
@@ -161,8 +155,8 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
   SurfaceJobReport report;
   {
     std::set<std::string> fluids, solid_names;
-    for (std::size_t m : surfaced) fluids.insert(file_safe(manifest.materials[m].name));
-    for (const auto& s : solids) solid_names.insert(file_safe(s.name));
+    for (std::size_t m : surfaced) fluids.insert(file_safe_name(manifest.materials[m].name));
+    for (const auto& s : solids) solid_names.insert(file_safe_name(s.name));
     std::map<std::string, std::size_t> removed;
     report.removed_files = remove_foreign_outputs(opt.dir, fluids, solid_names, removed);
     for (const auto& [name, count] : removed)

@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "sim/util/error.h"
+
 namespace mpsfx {
 namespace {
 
@@ -74,16 +76,21 @@ void read_interfaces(const Params& root, SceneSpec& s) {
   std::vector<std::string> others;
   for (const auto& m : s.materials)
     if (m.kind != "wall" && m.name != liq) others.push_back(m.name);
+  b.rupture = bp.choice("rupture", "laplace_capacity", {"laplace_capacity", "none"});
+  b.escape = bp.boolean("escape", true);
+  b.cluster_link = bp.number("cluster_link", 1.5, Range{0.5, 6.0, false, true});
   if (b.enabled) {
-    b.liquid = material_list(bp, "liquid", s, {liq});
-    b.gas = material_list(bp, "gas", s, others);
+    try {
+      b.liquid = material_list(bp, "liquid", s, {liq});
+      b.gas = material_list(bp, "gas", s, others);
+    } catch (const InputError&) {
+      bp.finish();  // a misspelt "gas" is named as the unknown key it is, not as a missing gas
+      throw;
+    }
     for (const auto& g : b.gas)
       if (std::find(b.liquid.begin(), b.liquid.end(), g) != b.liquid.end())
         bp.fail("gas", fmt::format("\"{}\" is both gas and liquid", g));
   }
-  b.rupture = bp.choice("rupture", "laplace_capacity", {"laplace_capacity", "none"});
-  b.escape = bp.boolean("escape", true);
-  b.cluster_link = bp.number("cluster_link", 1.5, Range{0.5, 6.0, false, true});
   bp.finish();
 }
 

@@ -1,6 +1,7 @@
 #include "sim/scene/scene.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -118,6 +119,13 @@ mps::SolverSettings read_solver(const Params& p, int dim, double height, double 
 
 }  // namespace
 
+std::string file_safe_name(const std::string& name) {
+  std::string s = name.empty() ? std::string("unnamed") : name;
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) c = '_';
+  return s;
+}
+
 SceneSpec load_scene(const std::filesystem::path& file) { return parse_scene(Params::load_file(file.string())); }
 
 SceneSpec parse_scene(const Params& root) {
@@ -206,6 +214,26 @@ SceneSpec parse_scene(const Params& root) {
       if (o.name == b.name) w.fail("name", fmt::format("another wall is named \"{}\" (walls are told apart by name: their "
                                                        "particles, meshes and guards)", b.name));
     s.walls.push_back(b);
+  }
+  // Names become file names (file_safe_name): two that map to one file would overwrite each other's meshes, and a
+  // fluid's "solid_..." file would be read as a wall's.
+  {
+    std::unordered_map<std::string, std::string> owner;  // file stem -> the name that has it
+    auto claim = [&](const std::string& stem, const std::string& name, const Params& at, std::string_view key) {
+      const auto [it, fresh] = owner.emplace(stem, name);
+      if (!fresh)
+        at.fail(key, fmt::format("its output files would be named \"{}_NNNN\", as those of \"{}\" (in file names every "
+                                 "character other than a letter, a digit, '-' and '_' becomes '_'); rename one",
+                                 stem, it->second));
+    };
+    for (const auto& m : s.materials) {
+      const std::string stem = file_safe_name(m.name);
+      if (stem.rfind("solid_", 0) == 0)
+        mats.fail(m.name, "a material's name may not begin with \"solid_\" (meshes named solid_* are walls')");
+      claim(stem, m.name, mats, m.name);
+    }
+    for (std::size_t i = 0; i < s.walls.size(); ++i)
+      claim("solid_" + file_safe_name(s.walls[i].name), "wall " + s.walls[i].name, walls[i], "name");
   }
   for (const auto& w : s.walls) s.materials.push_back({w.name, "wall", 0.0, 0.0});
 
@@ -347,7 +375,7 @@ mps::Particles<D> build_particles(const SceneSpec& s) {
     const Vec x = pos(k);
     for (int d = 0; d < D; ++d)
       if (site.t == ParticleType::Fluid && (x[d] < s.domain.min[d] || x[d] > s.domain.max[d]))
-        throw InputError(s.file, "/fluid", "a fluid block reaches outside /domain");
+        throw InputError(s.file, fmt::format("/fluid/{}", site.block), "reaches outside /domain");
     // A tank's guard keeps every fluid particle inside it, but for those above an open rim (WallGuard,
     // sim/mps/solver.h): a fluid site left outside a tank (not taken by its wall layers) would be put onto the
     // tank's face, on the same spot as its neighbours, and the run would blow up in its first steps.

@@ -89,6 +89,11 @@ SceneSpec load_scene(const std::filesystem::path& file);
 // "render") are not read here.
 SceneSpec parse_scene(const Params& root);
 
+// A material's or wall's name as it stands in output file names (surface meshes "<name>_NNNN.ply", walls'
+// "solid_<name>_NNNN.ply"): every character other than a letter, a digit, '-' and '_' becomes '_' ("unnamed" for "").
+// parse_scene rejects names that would share a file this way.
+std::string file_safe_name(const std::string& name);
+
 // Index of a material by name, or -1.
 int material_index(const SceneSpec& s, const std::string& name);
 

@@ -283,6 +283,17 @@ TEST(SceneInput, ErrorsNameFileFieldAndReason) {
          j["walls"] = nlohmann::json::parse(R"([{"name": "t", "shape": "tank", "min": [0, 0], "max": [0.5, 0.5]},
                                                  {"name": "t", "shape": "box", "min": [0.3, 0], "max": [0.35, 0.1]}])");
        }, "/walls/1/name", "another wall is named \"t\""},
+      // Names become file names ('.' becomes '_'): two that share one would overwrite each other's meshes, and a
+      // fluid's "solid_" mesh would be rendered as a wall.
+      {[](auto& j) { j["materials"]["a.b"]["density"] = 1; j["materials"]["a_b"]["density"] = 1; },
+       "/materials/a_b", "would be named \"a_b_NNNN\", as those of \"a.b\""},
+      {[](auto& j) { j["materials"]["solid_tank"]["density"] = 1; }, "/materials/solid_tank", "may not begin with"},
+      // A misspelt key of the bubble block is named as such, not as the gas it leaves missing (one fluid here).
+      {[](auto& j) { j["bubble"] = {{"gass", "water"}}; }, "/bubble/gass", "unknown key"},
+      {[](auto& j) {
+         j["walls"] = nlohmann::json::parse(R"([{"name": "t.1", "shape": "tank", "min": [0, 0], "max": [0.5, 0.5]},
+                                                 {"name": "t_1", "shape": "box", "min": [0.3, 0], "max": [0.35, 0.1]}])");
+       }, "/walls/1/name", "as those of \"wall t.1\""},
   };
   // What these rules must still accept: a whole number written as 2.0.
   {
@@ -342,6 +353,12 @@ TEST(SceneInput, FluidMustStartInsideEveryTank) {
   EXPECT_EQ(error_of(with_tank(R"({"name": "t", "shape": "tank", "min": [0, 0], "max": [0.5, 0.5]})", "[-0.02, 0]")),
             "(no error)");
   EXPECT_EQ(error_of(with_tank(R"({"name": "t", "shape": "tank", "min": [0.1, 0.1], "max": [0.2, 0.5]})")), "(no error)");
+  // Outside the domain: the block is named by its index, as for a tank.
+  auto j = base;
+  j["fluid"].push_back(j["fluid"][0]);
+  j["fluid"][1]["box"]["max"] = {1.2, 0.2};
+  EXPECT_NE(error_of(test::scene_from(j, "dom.json")).find("dom.json: /fluid/1: reaches outside /domain"),
+            std::string::npos);
 }
 
 TEST(SceneInput, RepositoryScenesParse) {
