@@ -20,9 +20,8 @@ template <int D>
 RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
   namespace fs = std::filesystem;
   const fs::path cdir = cache_dir(opt.out_dir);
+  Simulation<D> sim(scene);  // first: a scene whose particles are refused (outside a tank) leaves no cache folder
   ensure_writable_dir(cdir);
-
-  Simulation<D> sim(scene);
   Manifest man;
   man.scene_name = scene.name;
   man.scene_file = scene.file;
@@ -71,7 +70,14 @@ RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
   };
   auto write = [&](int k) {
     record_bubble();
-    sim.solver().particles().to_frame(frame);
+    // Fluid that left the domain in the last step is removed at the start of the next (SCHEMA.md): a frame holds
+    // only what the run goes on with, so the last frame before a divergence has no runaway particle in it.
+    const auto& solver = sim.solver();
+    std::vector<char> keep(solver.particles().size(), 1);
+    bool leaving = false;
+    for (std::size_t i = 0; i < keep.size(); ++i)
+      if (solver.leaves_domain(i)) { keep[i] = 0; leaving = true; }
+    solver.particles().to_frame(frame, leaving ? &keep : nullptr);
     frame.frame = k;
     frame.time = sim.time();
     const std::string file = frame_file_name(k);

@@ -41,28 +41,33 @@ std::vector<double>& Particles<D>::scalar(const std::string& name) {
 }
 
 template <int D>
-void Particles<D>::to_frame(ParticleFrame& f) const {
+void Particles<D>::to_frame(ParticleFrame& f, const std::vector<char>* keep) const {
+  std::vector<std::size_t> rows;
+  rows.reserve(size());
+  for (std::size_t i = 0; i < size(); ++i)
+    if (!keep || (*keep)[i]) rows.push_back(i);
   f.dimension = D;
   f.scalars.clear();
-  f.resize(size());
-  for (std::size_t i = 0; i < size(); ++i) {
+  f.resize(rows.size());
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const std::size_t i = rows[r];
     Eigen::Vector3f xp = Eigen::Vector3f::Zero(), vp = Eigen::Vector3f::Zero();
     for (int k = 0; k < D; ++k) {
       xp[k] = static_cast<float>(x[i][k]);
       vp[k] = static_cast<float>(v[i][k]);
     }
-    f.position[i] = xp;
-    f.velocity[i] = vp;
-    f.pressure[i] = static_cast<float>(p[i]);
-    f.number_density[i] = static_cast<float>(n[i]);
-    f.material[i] = material[i];
-    f.type[i] = static_cast<std::uint8_t>(type[i]);
-    f.id[i] = id[i];
+    f.position[r] = xp;
+    f.velocity[r] = vp;
+    f.pressure[r] = static_cast<float>(p[i]);
+    f.number_density[r] = static_cast<float>(n[i]);
+    f.material[r] = material[i];
+    f.type[r] = static_cast<std::uint8_t>(type[i]);
+    f.id[r] = id[i];
   }
   for (const auto& [name, a] : scalars) {
     auto& out = f.scalars[name];
-    out.resize(size());
-    for (std::size_t i = 0; i < size(); ++i) out[i] = static_cast<float>(a[i]);
+    out.resize(rows.size());
+    for (std::size_t r = 0; r < rows.size(); ++r) out[r] = static_cast<float>(a[rows[r]]);
   }
 }
 

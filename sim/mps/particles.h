@@ -31,8 +31,8 @@ struct Particles {
   void gather(const std::vector<std::uint32_t>& order);
   std::vector<double>& scalar(const std::string& name);  // created (zeros) on first use
 
-  // Copy into a cache frame (float precision, z = 0 in 2D).
-  void to_frame(ParticleFrame& f) const;
+  // Copy into a cache frame (float precision, z = 0 in 2D); with `keep`, only the particles i with keep[i] != 0.
+  void to_frame(ParticleFrame& f, const std::vector<char>* keep = nullptr) const;
 };
 
 }  // namespace mpsfx::mps

@@ -205,10 +205,7 @@ void MpsSolver<D>::remove_and_reorder() {
   remove_.resize(p_.size(), 0);
   for (std::size_t i = 0; i < p_.size(); ++i) {
     if (remove_[i]) { keep[i] = 0; ++removed_marked; continue; }
-    if (!is_fluid(i)) continue;
-    const Vec& x = p_.x[i];
-    const bool inside = x.allFinite() && (x.array() >= dmin_.array()).all() && (x.array() <= dmax_.array()).all();
-    if (!inside && x.allFinite()) { keep[i] = 0; ++removed_step_; }
+    if (leaves_domain(i)) { keep[i] = 0; ++removed_step_; }
   }
   removed_total_ += removed_step_ + removed_marked;
   if (removed_step_ + removed_marked == 0 && !need_reorder_ && (s_.reorder_interval <= 0 || steps_ % s_.reorder_interval != 0))

@@ -213,6 +213,11 @@ public:
   }
   // 1 for the particles marked so far (indexed like particles(); may be shorter: unmarked beyond).
   const std::vector<char>& pending_removal() const { return remove_; }
+  // A fluid particle at a finite position outside the domain leaves at the start of the next step.
+  bool leaves_domain(std::size_t i) const {
+    const Vec& x = p_.x[i];
+    return is_fluid(i) && x.allFinite() && !((x.array() >= dmin_.array()).all() && (x.array() <= dmax_.array()).all());
+  }
   // Free-surface flags of the last step (1 = Dirichlet p = 0), and the neighbour lists of the last step.
   const std::vector<char>& surface_flags() const { return surface_; }
   // The free-surface test itself (number density and auxiliary criterion), before gas particles are exempted from

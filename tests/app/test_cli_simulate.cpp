@@ -123,6 +123,34 @@ TEST_F(CliSimulate, DivergenceKeepsLastGoodFrameAndExplains) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "temporary left behind";
 }
 
+// Fluid that leaves the domain is removed at the start of the next step; a frame written between the two held it,
+// so a run diverging with particles flying off kept a "last good frame" with particles 1e14 m away, which `surface`
+// then refused (found 2026-12-25, helper-29's review). Every frame now holds only what the run goes on with.
+TEST_F(CliSimulate, NoFrameHoldsFluidThatLeftTheDomain) {
+  const auto scene = dir / "runaway.json";
+  std::ofstream(scene) << R"({"name": "runaway", "dimension": 2, "l0": 0.02,
+    "domain": {"min": [-0.1, -0.1], "max": [0.5, 0.6]}, "time": {"end": 1, "fps": 50},
+    "materials": {"water": {"density": 1000, "viscosity": 0.001}},
+    "fluid": [{"material": "water", "box": {"min": [0, 0], "max": [0.1, 0.2]}}],
+    "walls": [{"name": "tank", "shape": "tank", "min": [0, 0], "max": [0.4, 0.5]}],
+    "solver": {"courant": 0.2, "max_velocity": 1e300, "dt_fixed": 0.02, "max_iterations": 50}})";
+  const auto r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "out").string() + " -q", dir);
+  ASSERT_EQ(r.status, 3) << r.out << r.err;
+  EXPECT_NE(r.err.find("fluid particles left the domain in one step"), std::string::npos) << r.err;
+  const Manifest m = read_manifest(dir / "out");
+  ASSERT_GE(m.frames.size(), 10u);  // measured 47
+  std::size_t outside = 0;
+  for (const auto& rec : m.frames) {
+    const ParticleFrame f = read_frame(cache_dir(dir / "out") / rec.file);
+    EXPECT_EQ(f.size(), rec.total) << rec.file;
+    for (std::size_t i = 0; i < f.size(); ++i)
+      outside += !(f.position[i].x() >= -0.1f && f.position[i].x() <= 0.5f && f.position[i].y() >= -0.1f &&
+                   f.position[i].y() <= 0.6f);
+  }
+  EXPECT_EQ(outside, 0u);  // before: 2 in the last frame
+  EXPECT_LT(m.frames.back().total, m.frames.front().total);  // some left, and are in no frame after
+}
+
 TEST_F(CliSimulate, BadSceneNamesFileAndField) {
   const auto scene = write_scene(0, "courant_number");
   const auto r = test::run_mpsfx("simulate " + scene.string() + " -o " + (dir / "out").string(), dir);
