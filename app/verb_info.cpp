@@ -1,4 +1,5 @@
-// mpsfx info DIR [--json]: what a particle cache holds, from its manifest and the frame files' metadata.
+// mpsfx info DIR [--json] [--verify] [--threads N]: what a particle cache holds, from its manifest and the frame
+// files' metadata.
 #include <cstdio>
 #include <iostream>
 
@@ -155,13 +156,16 @@ void add_info(CLI::App& app, int& exit_code) {
   struct Options {
     std::string dir;
     bool as_json = false, verify = false;
+    int threads = 0;
   };
   auto opt = std::make_shared<Options>();
   cmd->add_option("DIR", opt->dir, "output directory of a simulation (holds cache/manifest.json)")->required()
       ->check(non_empty_path());
   cmd->add_flag("--json", opt->as_json, "print the summary as JSON");
   cmd->add_flag("--verify", opt->verify, "read every frame's particle data, not only each file's header");
+  add_threads_option(*cmd, opt->threads);  // --verify decompresses frames in parallel
   cmd->callback([opt, &exit_code] {
+    const auto limit = limit_threads(opt->threads);
     const json j = summarize(opt->dir, opt->verify);
     if (opt->as_json) std::cout << j.dump(2) << "\n";
     else print_text(j);

@@ -136,8 +136,10 @@ TEST_F(CliUsage, InfoFindsAFrameWhoseTimeIsNotTheManifests) {
 }
 
 TEST_F(CliUsage, EveryComputingVerbTakesThreads) {
-  // movie hands the count to ffmpeg; imgdiff compares on one thread but takes the limit like every other verb.
-  for (const std::string verb : {"simulate", "surface", "render", "movie", "run", "export", "imgdiff"}) {
+  // movie hands the count to ffmpeg; imgdiff compares on one thread but takes the limit like every other verb; info
+  // --verify decompresses every frame in parallel; study's kinds take it through study_common.h.
+  for (const std::string verb : {"simulate", "surface", "render", "movie", "run", "export", "imgdiff", "info",
+                                 "study dambreak", "study bubble", "study surface"}) {
     const auto r = test::run_mpsfx(verb + " --help", dir.path());
     EXPECT_EQ(r.status, 0) << verb;
     EXPECT_NE(r.out.find("--threads"), std::string::npos) << verb << ": " << r.out;
