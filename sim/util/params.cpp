@@ -1,6 +1,7 @@
 #include "sim/util/params.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -98,10 +99,14 @@ struct KeyTracker {
 }  // namespace
 
 Params Params::load_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "", "is a directory, not a scene file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open scene file");
   std::stringstream ss;
   ss << in.rdbuf();
+  if (in.bad()) throw InputError(path, "", "cannot read scene file");
+  if (ss.str().find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path, "", "the scene file is empty");
   json j = parse_json_text(ss.str(), path);
   if (!j.is_object()) throw InputError(path, "/", "a scene file must hold one JSON object");
   return from_json(std::move(j), path);
@@ -144,8 +149,17 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& path)
   try {
     j = json::parse(text, on_event, true, /*ignore_comments=*/true);
   } catch (const json::parse_error& e) {
-    // Turn the byte offset into line:column for the user.
-    throw InputError(path, line_column(text, e.byte > 0 ? e.byte - 1 : 0), "malformed JSON");
+    // Turn the byte offset into line:column for the user, and keep the parser's reason without its own position
+    // ("[json.exception.parse_error.101] parse error at line 1, column 5: syntax error while parsing ...").
+    std::string what = e.what();
+    if (const auto col = what.find(", column "); col != std::string::npos)
+      if (const auto colon = what.find(": ", col); colon != std::string::npos) what = what.substr(colon + 2);
+    // and without its echo of the text ("; last read: '...'"): the position says where.
+    if (const auto echo = what.find("; last read: '"); echo != std::string::npos) {
+      if (const auto end = what.find("'; ", echo + 14); end != std::string::npos) what.erase(echo, end + 1 - echo);
+      else what.erase(echo);
+    }
+    throw InputError(path, line_column(text, e.byte > 0 ? e.byte - 1 : 0), "malformed JSON: " + what);
   } catch (const json::exception& e) {
     // Anything else the parser refuses (a number out of the double range, 1e999): its own words, without the
     // "[json.exception...]" prefix.

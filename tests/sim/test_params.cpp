@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <utility>
 
@@ -64,9 +65,28 @@ static std::pair<std::string, std::string> load_error(const char* path, const ch
   return out;
 }
 
-TEST(Params, MalformedFileReportsLine) {
+TEST(Params, MalformedFileReportsLineAndReason) {
   const auto [file, what] = load_error("params_bad.json", "{\n  \"a\": 1,\n  \"b\": ]\n}\n");
   EXPECT_NE(what.find("line 3"), std::string::npos) << what;
+  // The parser's own reason, without its position (given once, as line:column) or its echo of the text.
+  EXPECT_NE(what.find("malformed JSON: syntax error while parsing value - unexpected ']'"), std::string::npos) << what;
+  EXPECT_EQ(what.find("last read"), std::string::npos) << what;
+  EXPECT_EQ(what.find("[json.exception"), std::string::npos) << what;
+  const auto [f2, trailing] = load_error("params_trailing.json", "{\"a\": 1}\ngarbage\n");
+  EXPECT_NE(trailing.find("line 2, column 1: malformed JSON: syntax error while parsing value - invalid literal; "
+                          "expected end of input"), std::string::npos) << trailing;
+  // An empty file and a directory are named as such, not as malformed JSON at line 1.
+  EXPECT_NE(load_error("params_empty.json", " \n").second.find("params_empty.json: the scene file is empty"),
+            std::string::npos);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "mpsfx_params_dir.json";
+  std::filesystem::create_directories(dir);
+  try {
+    Params::load_file(dir.string());
+    ADD_FAILURE() << "a directory loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory, not a scene file"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(dir);
 }
 
 TEST(Params, KeyGivenTwiceNamesItsPath) {
