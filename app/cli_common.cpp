@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <fcntl.h>
@@ -20,6 +21,11 @@ namespace mpsfx::cli {
 
 void add_threads_option(CLI::App& cmd, int& threads) {
   cmd.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::Range(0, 4096));
+}
+
+void add_quiet_flag(CLI::App& cmd, bool& quiet, const std::string& what) {
+  cmd.add_flag("-q,--quiet", quiet, what.empty() ? std::string("no progress output")
+                                                 : "no progress output (" + what + ")");
 }
 
 std::unique_ptr<tbb::global_control> limit_threads(int threads) {
@@ -172,6 +178,23 @@ std::pair<int, int> parse_image_size(const std::string& text, const std::string&
   if (x == std::string::npos) throw InputError(option, where, "expected WIDTHxHEIGHT in pixels, e.g. 1280x720");
   const std::string_view sv(text);
   return {side(sv.substr(0, x)), side(sv.substr(x + 1))};
+}
+
+void warn_if_unfinished(const Manifest& m, const std::filesystem::path& out_dir, const std::string& verb) {
+  if (!m.extra.is_object() || !m.extra.contains("status") || !m.extra["status"].is_string()) return;
+  const std::string status = m.extra["status"].get<std::string>();
+  if (status == "complete") return;
+  const std::string span = m.frames.empty() ? std::string("no frames")
+                                            : fmt::format("{} frame(s), to t = {:g} s", m.frames.size(),
+                                                          m.frames.back().time);
+  if (status == "diverged")
+    std::fprintf(stderr, "%s: warning: the simulation in %s diverged (%s); its %s are used\n", verb.c_str(),
+                 cache_dir(out_dir).string().c_str(),
+                 m.extra.value("diagnosis", std::string("no diagnosis")).c_str(), span.c_str());
+  else
+    std::fprintf(stderr, "%s: warning: the simulation in %s did not finish (status \"%s\": stopped, or still "
+                 "running); its %s are used\n", verb.c_str(), cache_dir(out_dir).string().c_str(), status.c_str(),
+                 span.c_str());
 }
 
 std::vector<FrameRecord> select_frames(const Manifest& m, const FrameRange& range,

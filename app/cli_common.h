@@ -15,6 +15,8 @@ namespace mpsfx::cli {
 
 // Adds --threads N (0 = all cores). Results never depend on N beyond what each verb documents.
 void add_threads_option(CLI::App& cmd, int& threads);
+// -q/--quiet: no progress output (`what` says what is still printed, if anything).
+void add_quiet_flag(CLI::App& cmd, bool& quiet, const std::string& what = "");
 // Holds the TBB limit for the duration of a verb.
 std::unique_ptr<tbb::global_control> limit_threads(int threads);
 
@@ -76,6 +78,9 @@ namespace mpsfx::cli {
 // The manifest's frames inside `range`, in order. Throws InputError naming the manifest if none is.
 std::vector<FrameRecord> select_frames(const Manifest& m, const FrameRange& range,
                                        const std::filesystem::path& out_dir);
+// A warning on stderr when the cache's run did not complete (it diverged, or was stopped), so that its frames are
+// not taken for a whole run's; nothing for a complete cache or one from before the status was recorded.
+void warn_if_unfinished(const Manifest& m, const std::filesystem::path& out_dir, const std::string& verb);
 }  // namespace mpsfx::cli
 
 // Every verb registers itself on the root app; each lives in its own verb_<name>.cpp.

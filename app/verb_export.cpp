@@ -25,6 +25,7 @@ struct ExportOptions {
   std::string format;
   std::string frames;
   int threads = 0;
+  bool quiet = false;
 };
 
 void export_vtk(const ExportOptions& opt) {
@@ -41,7 +42,7 @@ void export_vtk(const ExportOptions& opt) {
   ensure_writable_dir(vtk_dir);
   const auto limit = limit_threads(opt.threads);
 
-  Progress progress("export vtk", static_cast<double>(frames.size()));
+  Progress progress("export vtk", static_cast<double>(frames.size()), !opt.quiet);
   std::mutex progress_mutex;
   std::atomic<std::size_t> done{0};
   std::atomic<std::uintmax_t> bytes{0};
@@ -81,6 +82,7 @@ void add_export(CLI::App& app, int& exit_code) {
   cmd->add_option("--frames", opt->frames, "frames A:B inclusive (A:, :B, A also work); default all")
       ->check(frame_range_syntax());
   add_threads_option(*cmd, opt->threads);
+  add_quiet_flag(*cmd, opt->quiet);
   cmd->callback([opt, &exit_code] {
     if (opt->format == "vtk") export_vtk(*opt);
     exit_code = 0;

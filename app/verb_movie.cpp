@@ -35,6 +35,8 @@ void add_movie(CLI::App& app, int& exit_code) {
     render::MovieRequest req;
     req.frames_dir = render::frames_dir(dir);
     req.output = dir / "movie.mp4";
+    req.mesh_dir = dir / "mesh";
+    req.cache_dir = cache_dir(dir);
     req.crf = opt->crf;
     req.threads = opt->threads;
     req.fps = opt->fps;
@@ -49,6 +51,7 @@ void add_movie(CLI::App& app, int& exit_code) {
         std::fprintf(stderr, "movie: %s: every frame image is used\n", e.what());
       }
     }
+    if (m) warn_if_unfinished(*m, dir, "movie");
     if (req.fps == 0.0) {
       req.fps = 30.0;
       if (m) {

@@ -19,7 +19,7 @@ namespace {
 struct RenderOptions {
   std::string dir, renderer, frames, size, isa;
   int spp = 0;
-  bool exr = false;
+  bool exr = false, quiet = false;
   int threads = 0;
 };
 
@@ -43,9 +43,11 @@ void add_render(CLI::App& app, int& exit_code) {
   cmd->add_option("--embree-isa", opt->isa, "force an Embree ISA (sse2, sse4.2, avx, avx2, avx512); default: best available")
       ->check(CLI::IsMember({"sse2", "sse4.2", "avx", "avx2", "avx512"}));
   add_threads_option(*cmd, opt->threads);
+  add_quiet_flag(*cmd, opt->quiet, "warnings and the ray statistics stay");
   cmd->callback([opt, &exit_code] {
     const fs::path dir = opt->dir;
     const Manifest m = read_manifest(dir);
+    warn_if_unfinished(m, dir, "render");
     const std::vector<FrameRecord> frames = select_frames(m, parse_frame_range(opt->frames), dir);
     const OutputDirLock lock(dir);
     render::RenderRequest req;
@@ -58,6 +60,7 @@ void add_render(CLI::App& app, int& exit_code) {
     if (opt->spp != 0) req.spp = opt->spp;
     if (!opt->size.empty()) req.size = parse_image_size(opt->size);
     req.exr = opt->exr;
+    req.progress = !opt->quiet;
     req.threads = opt->threads;
     req.embree_isa = opt->isa;
     // llvmpipe reads its thread count when the first OpenGL context of the process is created.

@@ -10,7 +10,8 @@
 //             blocks, which do not change the simulation. Judged by content, not by the scene file's mtime: a
 //             scene file is often edited only in its render block, or touched without a change.
 //   surface   DIR/mesh and DIR/levelset, per frame: every material's mesh and level set and every solid mesh newer
-//             than that frame's cache file.
+//             than that frame's cache file, made from a cache of this simulation (its stamp holds the scene's
+//             simulated part and the simulator's code identity).
 //   render    DIR/frames, per frame: the PNG newer than every mesh the frame shows.
 //   movie     DIR/movie.mp4 newer than every frame.
 // For the last three, a stamp (DIR/mesh/.run_surface.json, DIR/frames/.run_render.json, DIR/.run_movie.json)
@@ -247,8 +248,12 @@ Manifest stage_simulate(const RunOpts& o, const SceneSpec& scene, const fs::path
 void stage_surface(const RunOpts& o, const Plan& plan, const Manifest& m) {
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path& dir = plan.dir;
+  // The cache the meshes were made from, too: another simulation's cache put in place with its old mtimes (cp -a,
+  // rsync -a) is newer than nothing here, and its frames are not those the meshes show.
+  const std::string code_sim = m.extra.is_object() ? m.extra.value("code_sim", "") : "";
   const json settings = {{"surface", block(m.scene, "surface")}, {"materials", plan.surfaced}, {"solids", plan.solids},
-                         {"code", MPSFX_CODE_SURFACE}};
+                         {"code", MPSFX_CODE_SURFACE},
+                         {"cache", {{"simulation", simulation_part(m.scene)}, {"code_sim", code_sim}}}};
   Stamp stamp = Stamp::read(dir / "mesh" / ".run_surface.json");
   const bool same = !o.force && stamp.same_settings(settings);
   auto outputs = [&](int frame) {
@@ -340,6 +345,8 @@ void stage_movie(const RunOpts& o, const Plan& plan, const Manifest& m) {
   req.fps = render::movie_fps(m.scene, m.fps > 0 ? m.fps : 30.0);
   req.threads = o.threads;
   req.frames = std::make_pair(m.frames.front().index, m.frames.back().index);
+  req.mesh_dir = dir / "mesh";
+  req.cache_dir = cache_dir(dir);
   const json settings = {{"fps", req.fps}, {"first", req.frames->first}, {"last", req.frames->second}, {"crf", req.crf}};
   Stamp stamp = Stamp::read(dir / ".run_movie.json");
   bool fresh = !o.force && stamp.same_settings(settings) && stamp.is_ours(req.output);
@@ -372,7 +379,7 @@ void add_run(CLI::App& app, int& exit_code) {
   cmd->add_option("--size", o->size, "image size WIDTHxHEIGHT; default: the scene's camera size")
       ->check(image_size_syntax());
   cmd->add_flag("--no-movie", o->no_movie, "stop after the frames");
-  cmd->add_flag("-q,--quiet", o->quiet, "no progress output (the one-line stage reports stay)");
+  add_quiet_flag(*cmd, o->quiet, "the one-line stage reports stay");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o, &exit_code] {
     const auto t0 = std::chrono::steady_clock::now();

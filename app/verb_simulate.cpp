@@ -25,7 +25,7 @@ void add_simulate(CLI::App& app, int& exit_code) {
   cmd->add_option("--until", o->until,
                   "stop at this simulated time, s (default: the scene's end time); between two frames, at the next")
       ->check(positive_number());
-  cmd->add_flag("-q,--quiet", o->quiet, "no progress output");
+  add_quiet_flag(*cmd, o->quiet);
   add_threads_option(*cmd, o->threads);
   cmd->callback([o, &exit_code]() {
     const auto limit = limit_threads(o->threads);

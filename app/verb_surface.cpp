@@ -20,12 +20,14 @@ struct SurfaceOptions {
   std::string frames;
   int threads = 0;
   double max_memory_gb = 0.0;
+  bool quiet = false;
 };
 
 void run(const SurfaceOptions& o) {
   const std::filesystem::path dir = o.dir;
   const FrameRange range = parse_frame_range(o.frames);
   const Manifest m = read_manifest(dir);
+  warn_if_unfinished(m, dir, "surface");
   const std::vector<FrameRecord> frames = select_frames(m, range, dir);
   const OutputDirLock lock(dir);
   const auto limit = limit_threads(o.threads);
@@ -34,6 +36,7 @@ void run(const SurfaceOptions& o) {
   if (!o.method.empty()) job.method = surface::parse_method(o.method);
   if (o.voxel > 0) job.voxel = o.voxel;
   job.memory_limit_bytes = o.max_memory_gb * 1e9;
+  job.progress = !o.quiet;
   const auto report = surface::run_surface_job(m, frames, job);
   if (report.settings.method == surface::Method::LevelSet)
     std::fprintf(stderr, "surface: levelset radius %.3g l0, voxel %.3g l0, calibration erosion %.4f l0\n",
@@ -59,6 +62,7 @@ void add_surface(CLI::App& app, int& exit_code) {
   cmd->add_option("--max-memory", opt->max_memory_gb, "memory the grids may use, GB (0, the default: 75% of available)")
       ->check(number_in(0.0, 1e6));
   add_threads_option(*cmd, opt->threads);
+  add_quiet_flag(*cmd, opt->quiet, "the line with the settings used stays");
   cmd->callback([opt, &exit_code] {
     run(*opt);
     exit_code = 0;

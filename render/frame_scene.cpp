@@ -59,6 +59,32 @@ MeshDirectory scan_mesh_dir(const fs::path& mesh_dir) {
   return d;
 }
 
+bool is_older(const fs::path& a, const fs::path& b) {
+  std::error_code ea, eb;
+  const auto ta = fs::last_write_time(a, ea), tb = fs::last_write_time(b, eb);
+  return !ea && !eb && ta < tb;
+}
+
+void check_not_stale(const MeshDirectory& meshes, const std::vector<int>& frames,
+                     const std::function<fs::path(int)>& other, bool other_is_output, const std::string& redo) {
+  for (const int frame : frames) {
+    const auto it = meshes.by_frame.find(frame);
+    if (it == meshes.by_frame.end()) continue;
+    const fs::path o = other(frame);
+    for (const MeshFile& m : it->second) {
+      if (m.solid) continue;
+      if (!other_is_output && is_older(m.path, o))
+        throw InputError(m.path.string(), "",
+                         fmt::format("is older than {} (the simulation was run again since this frame was surfaced); {}",
+                                     o.string(), redo));
+      if (other_is_output && is_older(o, m.path))
+        throw InputError(o.string(), "",
+                         fmt::format("is older than its mesh {} (surfaced again since this frame was rendered); {}",
+                                     m.path.string(), redo));
+    }
+  }
+}
+
 FrameScene load_frame(const MeshDirectory& dir, int frame, const RenderConfig& cfg) {
   FrameScene scene;
   scene.frame = frame;

@@ -5,6 +5,7 @@
 // ext ply (or obj/stl) and NNNN the frame index (4 or more digits). A solid with a single file is static and
 // shown in every frame; every other name that has meshes for some frames must have one for each frame rendered.
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -32,6 +33,18 @@ struct MeshDirectory {
 
 // InputError if the directory is missing or holds no mesh file at all.
 MeshDirectory scan_mesh_dir(const std::filesystem::path& mesh_dir);
+
+// Both files exist and `a` was last written strictly before `b`.
+bool is_older(const std::filesystem::path& a, const std::filesystem::path& b);
+
+// Stale outputs, found before any work. For each of `frames` with meshes and each fluid mesh of it (not a solid's:
+// walls are meshed from the scene), with `other(frame)` an existing file: when `other_is_output` is false, the mesh
+// must not be older than that input (a cache frame: the simulation was run again since it was surfaced); when true,
+// that output must not be older than the mesh (a frame image: surfaced again since it was rendered). InputError
+// naming the stale file, the newer one and `redo`. Equal times pass (file systems with coarse clocks).
+void check_not_stale(const MeshDirectory& meshes, const std::vector<int>& frames,
+                     const std::function<std::filesystem::path(int)>& other, bool other_is_output,
+                     const std::string& redo);
 
 struct SceneMesh {
   std::string label;  // file name, for messages

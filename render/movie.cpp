@@ -14,7 +14,9 @@
 #include <fmt/format.h>
 #include <OpenImageIO/imageio.h>
 
+#include "render/frame_scene.h"
 #include "render/image.h"
+#include "sim/cache/cache.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 
@@ -104,6 +106,25 @@ MovieSummary make_movie(const MovieRequest& req) {
     if (frames[i] != frames[i - 1] + 1)
       throw InputError(req.frames_dir.string(), fmt::format("frame {}", frames[i - 1] + 1),
                        fmt::format("missing from the sequence {}..{}", frames.front(), frames.back()));
+  // No image older than its frame's meshes or cache frame (surfaced or simulated again, not rendered since).
+  auto image = [&](int f) { return req.frames_dir / fmt::format("frame_{:04d}.png", f); };
+  if (!req.cache_dir.empty())
+    for (const int f : frames)
+      if (const fs::path c = req.cache_dir / frame_file_name(f); is_older(image(f), c))
+        throw InputError(image(f).string(), "",
+                         fmt::format("is older than its cache frame {} (simulated again since this frame was "
+                                     "rendered); render it again (`mpsfx render {}`)",
+                                     c.string(), req.frames_dir.parent_path().string()));
+  if (!req.mesh_dir.empty() && fs::is_directory(req.mesh_dir, ec)) {
+    std::optional<MeshDirectory> meshes;
+    try {
+      meshes = scan_mesh_dir(req.mesh_dir);
+    } catch (const InputError&) {
+      // no mesh files: nothing to compare with
+    }
+    if (meshes)
+      check_not_stale(*meshes, frames, image, true, fmt::format("render it again (`mpsfx render {}`)", req.frames_dir.parent_path().string()));
+  }
   // All frames must share one size (ffmpeg would fail on the first odd one, less clearly).
   int w0 = 0, h0 = 0;
   for (int f : frames) {

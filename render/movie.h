@@ -21,6 +21,9 @@ struct MovieRequest {
   int threads = 0;
   std::filesystem::path ffmpeg;       // empty: looked up on $PATH
   std::optional<std::pair<int, int>> frames;  // first and last frame to use; default: all in frames_dir
+  // Where the frames' meshes (DIR/mesh) and particle cache (DIR/cache) are, if anywhere: a frame image older than
+  // one of its meshes or its cache frame is an earlier simulation's picture, and refused.
+  std::filesystem::path mesh_dir, cache_dir;
 };
 
 struct MovieSummary {

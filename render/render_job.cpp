@@ -8,6 +8,7 @@
 #include "render/frame_scene.h"
 #include "render/gl_renderer.h"
 #include "render/image.h"
+#include "sim/cache/cache.h"
 #include "sim/util/atomic_file.h"
 #include "sim/util/error.h"
 #include "sim/util/progress.h"
@@ -52,6 +53,14 @@ RenderSummary render_sequence(const RenderRequest& req) {
   const MeshDirectory meshes = scan_mesh_dir(req.dir / "mesh");
   const RenderConfig cfg = make_render_config(req, meshes);
   if (req.frames.empty()) throw InputError(req.dir.string(), "", "no frames to render");
+  // Before any frame is rendered: every frame has meshes, none older than its cache frame.
+  for (const int frame : req.frames)
+    if (!meshes.by_frame.count(frame))
+      throw InputError(meshes.dir.string(), fmt::format("frame {}", frame),
+                       fmt::format("no mesh files for this frame (run `mpsfx surface {} --frames {}`)",
+                                   req.dir.string(), frame));
+  check_not_stale(meshes, req.frames, [&](int f) { return cache_dir(req.dir) / frame_file_name(f); }, false,
+                  fmt::format("run `mpsfx surface {}` first", req.dir.string()));
   const fs::path out = frames_dir(req.dir);
   ensure_writable_dir(out);
 

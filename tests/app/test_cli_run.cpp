@@ -225,6 +225,65 @@ TEST(CliRun, RunsEveryStageThenOnlyWhatIsStale) {
   EXPECT_EQ(changed(before, times(out)).size(), before.size());
 }
 
+// Outputs made from another simulation are never taken for this one's (helper-31's review, 2026-12-25):
+// - the verbs one by one: after `simulate` again into a DIR, `render` refused nothing and rendered the old meshes,
+//   and `movie` joined the new frames with an earlier simulation's images (exit 0). Now a mesh older than its cache
+//   frame stops `render`, and an image older than its cache frame or its meshes stops `movie`, before any output;
+// - `run` with another simulation's cache put in place with its old mtimes (cp -a): every stage said "up to date".
+//   The surface stamp now records which simulation it surfaced.
+TEST(CliRun, OutputsOfAnotherSimulationAreNeverUsed) {
+  Scratch s;
+  const fs::path a = s.path() / "a.json", b = s.path() / "b.json", out = s.path() / "out", other = s.path() / "other";
+  nlohmann::json ja = tiny_scene(), jb = tiny_scene();
+  jb["gravity"] = {0, -40};
+  write_scene(a, ja);
+  write_scene(b, jb);
+  ASSERT_EQ(run_mpsfx("run " + a.string() + " -o " + out.string() + " -q", s.path()).status, 0);
+
+  // Simulated again (another scene), not surfaced: render stops before writing a frame.
+  ASSERT_EQ(run_mpsfx("simulate " + b.string() + " -o " + out.string() + " -q", s.path()).status, 0);
+  const Times before = times(out);
+  auto r = run_mpsfx("render " + out.string(), s.path());
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_TRUE(has(r.err, "mesh/water_0000.ply: is older than ")) << r.err;
+  EXPECT_TRUE(has(r.err, "cache/frame_0000.vdb (the simulation was run again since this frame was surfaced); "
+                         "run `mpsfx surface")) << r.err;
+  EXPECT_EQ(changed(before, times(out)), std::vector<std::string>{});
+  // movie stops too: the images are older than the new cache frames.
+  r = run_mpsfx("movie " + out.string(), s.path());
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_TRUE(has(r.err, "frames/frame_0000.png: is older than its cache frame")) << r.err;
+  // Surfaced and rendered again: both go through.
+  ASSERT_EQ(run_mpsfx("surface " + out.string() + " -q", s.path()).status, 0);  // -q: every verb that shows progress
+  r = run_mpsfx("movie " + out.string(), s.path());
+  EXPECT_EQ(r.status, 1) << r.err;  // the images are older than the meshes now
+  EXPECT_TRUE(has(r.err, "frames/frame_0000.png: is older than ")) << r.err;
+  ASSERT_EQ(run_mpsfx("render " + out.string() + " -q", s.path()).status, 0);
+  r = run_mpsfx("movie " + out.string(), s.path());
+  EXPECT_EQ(r.status, 0) << r.err;
+
+  // run: `other` holds scene a's outputs; scene b's cache is copied over its cache with b's mtimes, older than
+  // a's meshes. Run with b then sees a complete cache of b, and must surface it again rather than keep a's meshes.
+  ASSERT_EQ(run_mpsfx("run " + a.string() + " -o " + other.string() + " -q", s.path()).status, 0);
+  fs::remove_all(other / "cache");
+  fs::create_directories(other / "cache");
+  for (const auto& e : fs::directory_iterator(out / "cache")) {
+    const fs::path to = other / "cache" / e.path().filename();
+    fs::copy_file(e.path(), to);
+    fs::last_write_time(to, e.last_write_time() - std::chrono::hours(1));  // as cp -a of an older run
+  }
+  r = run_mpsfx("run " + b.string() + " -o " + other.string(), s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: simulate up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  3 frame(s)")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
+  // The movie is b's: equal, frame for frame, to the one the verbs made in `out`.
+  for (int f = 0; f < 3; ++f) {
+    const std::string png = "frames/frame_000" + std::to_string(f) + ".png";
+    EXPECT_EQ(mpsfx::test::slurp(other / png), mpsfx::test::slurp(out / png)) << png;
+  }
+}
+
 TEST(CliRun, DivergenceStopsThePipelineWithExitThreeAndKeepsTheFrames) {
   Scratch s;
   const fs::path scene = s.path() / "diverges.json", out = s.path() / "out";
@@ -250,6 +309,15 @@ TEST(CliRun, DivergenceStopsThePipelineWithExitThreeAndKeepsTheFrames) {
   EXPECT_EQ(r.status, 3) << r.err;
   EXPECT_TRUE(has(r.err, "the cache is incomplete: simulating again")) << r.err;
   EXPECT_FALSE(fs::exists(out / "mesh"));
+
+  // The verbs one by one may go on with the frames kept, and say whose they are: a diverged run's.
+  for (const char* verb : {"surface", "render", "movie"}) {
+    r = run_mpsfx(std::string(verb) + " " + out.string(), s.path());
+    EXPECT_EQ(r.status, 0) << verb << ": " << r.err;
+    EXPECT_TRUE(has(r.err, std::string(verb) + ": warning: the simulation in " + (out / "cache").string() +
+                               " diverged (step 1, t = ")) << r.err;
+    EXPECT_TRUE(has(r.err, "); its 1 frame(s), to t = 0 s are used")) << r.err;
+  }
 }
 
 TEST(CliRun, BadSettingsStopBeforeSimulating) {

@@ -146,6 +146,14 @@ TEST_F(CliUsage, EveryComputingVerbTakesThreads) {
   }
 }
 
+TEST_F(CliUsage, EveryVerbThatShowsProgressTakesQuiet) {
+  for (const std::string verb : {"simulate", "surface", "render", "export", "run"}) {
+    const auto r = test::run_mpsfx(verb + " --help", dir.path());
+    EXPECT_EQ(r.status, 0) << verb;
+    EXPECT_NE(r.out.find("-q,--quiet"), std::string::npos) << verb << ": " << r.out;
+  }
+}
+
 TEST_F(CliUsage, ReplotRefusesTheCsvOfAnotherStudyAndNamesABadField) {
   const fs::path docs = fs::path(MPSFX_SOURCE_DIR) / "docs" / "study";
   auto r = test::run_mpsfx("study dambreak --replot " + (docs / "surface_study.csv").string() + " -o " +

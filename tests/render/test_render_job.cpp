@@ -82,7 +82,9 @@ TEST(RenderJob, OverridesReplaceTheRenderBlock) {
   EXPECT_THROW(render_sequence(r), InputError);
 }
 
-TEST(RenderJob, MissingFrameIsNamedAndEarlierFramesStayWhole) {
+// A frame without meshes is found before any frame is rendered (until 2026-12-25 frame 0 was written first and the
+// job stopped at frame 1, after minutes of path tracing at production sizes).
+TEST(RenderJob, MissingFrameIsNamedBeforeAnyFrameIsRendered) {
   TempDir d("job_missing");
   write_meshes(d.path(), {0, 2});
   try {
@@ -90,10 +92,9 @@ TEST(RenderJob, MissingFrameIsNamedAndEarlierFramesStayWhole) {
     FAIL() << "frame 1 has no water mesh";
   } catch (const InputError& e) {
     EXPECT_EQ(e.where(), "frame 1");
+    EXPECT_NE(std::string(e.what()).find("no mesh files for this frame"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(read_display_image(frame_png(d.path(), 0)).width, 32);
-  EXPECT_FALSE(std::filesystem::exists(frame_png(d.path(), 1)));
-  EXPECT_TRUE(no_temporaries(frames_dir(d.path())));
+  EXPECT_FALSE(std::filesystem::exists(frames_dir(d.path())));  // nothing made
 }
 
 TEST(RenderJob, UnwritableOutputIsAnErrorBeforeAnyFrame) {
