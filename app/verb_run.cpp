@@ -17,8 +17,8 @@
 // For the last three, a stamp (DIR/mesh/.run_surface.json, DIR/frames/.run_render.json, DIR/.run_movie.json)
 // records the settings a stage ran with and the mtime of each file it wrote. An output is up to date only while
 // its mtime is the recorded one: a file rewritten by hand or by another verb (`mpsfx render --size ...`) is
-// redone, never taken for run's own. A stage that fails keeps its previous stamp, so what it rewrote before
-// failing no longer matches and is redone next time.
+// redone, never taken for run's own. Each frame is recorded as soon as it is written: a stage that fails or is
+// stopped keeps the frames it finished, and what it was writing does not match and is redone next time.
 // When only the surface or render block changed, the manifest's copy of the scene is refreshed, so the later
 // stages (and a later `mpsfx render DIR`) read the current blocks.
 // Code: a stage's outputs also belong to the code that made them. Each layer's sources, build files and the version
@@ -127,6 +127,7 @@ public:
     files_.clear();
   }
   void write() const {
+    fs::create_directories(file_.parent_path());  // before the stage's first output (a first run)
     json files = json::object();
     for (const auto& [name, t] : files_) files[name] = t;
     write_file_atomically(file_, json{{"settings", settings_}, {"files", files}}.dump(1) + "\n");
@@ -276,14 +277,20 @@ void stage_surface(const RunOpts& o, const Plan& plan, const Manifest& m) {
     say("surface", fmt::format("up to date ({} frames in {})", m.frames.size(), (dir / "mesh").string()));
     return;
   }
+  // Each frame is recorded as soon as its files are written, so a stage stopped part way (Ctrl-C, a failing
+  // frame) keeps the frames it finished. Settings that changed disown every earlier output first.
+  if (!same) {
+    stamp.reset(settings);
+    stamp.write();
+  }
   surface::SurfaceJobOptions job;
   job.dir = dir;
   job.progress = !o.quiet;
-  const auto report = surface::run_surface_job(m, stale, job);
-  if (!same) stamp.reset(settings);
-  for (const auto& f : stale)
+  job.on_frame_written = [&](const FrameRecord& f) {
     for (const auto& p : outputs(f.index)) stamp.record(p);
-  stamp.write();
+    stamp.write();
+  };
+  const auto report = surface::run_surface_job(m, stale, job);
   say("surface", fmt::format("{} frame(s): {} meshes ({} empty), {} solids, {} triangles in {:.1f} s", stale.size(),
                              report.meshes, report.empty_meshes, report.solid_meshes, report.triangles,
                              seconds_since(t0)));
@@ -326,10 +333,15 @@ void stage_render(const RunOpts& o, const Plan& plan, const Manifest& m) {
     say("render", fmt::format("up to date ({} frames in {})", m.frames.size(), render::frames_dir(dir).string()));
     return;
   }
+  if (!same) {  // as in stage_surface: disowned first, then each frame recorded once written
+    stamp.reset(settings);
+    stamp.write();
+  }
+  req.on_frame_written = [&](int f) {
+    stamp.record(render::frame_png(dir, f));
+    stamp.write();
+  };
   const auto s = render::render_sequence(req);
-  if (!same) stamp.reset(settings);
-  for (int f : req.frames) stamp.record(render::frame_png(dir, f));
-  stamp.write();
   say("render", fmt::format("{} frame(s) with {} at {}x{}{} in {:.1f} s", s.frames, s.renderer, cfg.camera.width,
                             cfg.camera.height, s.renderer == "embree" ? fmt::format(", {} spp", cfg.spp) : "",
                             seconds_since(t0)));

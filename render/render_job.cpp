@@ -98,6 +98,7 @@ RenderSummary render_sequence(const RenderRequest& req) {
     summary.warnings.insert(summary.warnings.end(), warnings.begin(), warnings.end());
     write_png(frame_png(req.dir, frame), img, cfg.exposure);
     if (req.exr) write_exr(out / fmt::format("frame_{:04d}.exr", frame), img, cfg.exposure);
+    if (req.on_frame_written) req.on_frame_written(frame);
     ++summary.frames;
     progress.milestone(static_cast<double>(i + 1), fmt::format("frame {}", frame));
   }

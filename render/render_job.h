@@ -3,6 +3,7 @@
 // frame_NNNN.exr (linear half float). Every file is written atomically; a failing frame stops the sequence with
 // an error naming it, leaving the frames before it complete.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,8 @@ struct RenderRequest {
   bool progress = true;
   int threads = 0;               // Embree's worker count (the TBB limit is the caller's)
   std::string embree_isa;
+  // Called after each frame's files are written (`mpsfx run` records them at once: an interrupted stage keeps them).
+  std::function<void(int frame)> on_frame_written;
 };
 
 struct RenderSummary {

@@ -262,6 +262,7 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
                 {"mpsfx solid", fmt::format("solid {}", solids[k].name), fmt::format("frame {} time {}", r.index, f.time)});
     }
     std::lock_guard<std::mutex> lock(mutex);
+    if (opt.on_frame_written) opt.on_frame_written(r);
     report.frames += 1;
     report.meshes += surfaces.size();
     report.empty_meshes += empties;

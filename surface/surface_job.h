@@ -25,6 +25,9 @@ struct SurfaceJobOptions {
   bool progress = true;
   // Receives warnings (one line each, e.g. a material without particles); default prints to stderr.
   std::function<void(const std::string&)> warn;
+  // Called, one call at a time, after each frame's files are written (`mpsfx run` records them at once: an
+  // interrupted stage keeps them).
+  std::function<void(const FrameRecord&)> on_frame_written;
 };
 
 struct SurfaceJobReport {

@@ -284,6 +284,34 @@ TEST(CliRun, OutputsOfAnotherSimulationAreNeverUsed) {
   }
 }
 
+// A stage that stops part way keeps what it finished (helper-31's review: the stamps were written only when a
+// stage ended, so a render stopped at its last frame was redone whole). Here the render stage fails at frame 2 (its
+// mesh made unreadable) after a render-block change made every frame stale: frames 0 and 1 are kept, and once the
+// mesh is back the next run surfaces and renders frame 2 alone.
+TEST(CliRun, AStageStoppedPartWayKeepsTheFramesItFinished) {
+  Scratch s;
+  const fs::path scene = s.path() / "tiny.json", out = s.path() / "out";
+  nlohmann::json j = tiny_scene();
+  write_scene(scene, j);
+  const std::string args = "run " + scene.string() + " -o " + out.string() + " -q";
+  ASSERT_EQ(run_mpsfx(args, s.path()).status, 0);
+  j["render"]["exposure"] = 0.5;
+  write_scene(scene, j);
+  const fs::path mesh = out / "mesh" / "water_0002.ply";
+  const std::string bytes = mpsfx::test::slurp(mesh);
+  const auto t = fs::last_write_time(mesh);
+  std::ofstream(mesh, std::ios::binary | std::ios::trunc) << "ply\nformat nonsense\n";
+  fs::last_write_time(mesh, t);  // as the surface stage left it: only its content is broken
+  auto r = run_mpsfx(args, s.path());
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_TRUE(has(r.err, "water_0002.ply")) << r.err;
+  std::ofstream(mesh, std::ios::binary | std::ios::trunc) << bytes;  // back, and newer: surfaced again
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  1 frame(s)")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   1 frame(s)")) << r.err;  // before: 3
+}
+
 TEST(CliRun, DivergenceStopsThePipelineWithExitThreeAndKeepsTheFrames) {
   Scratch s;
   const fs::path scene = s.path() / "diverges.json", out = s.path() / "out";
