@@ -308,6 +308,16 @@ void stage_render(const RunOpts& o, const Plan& plan, const Manifest& m) {
   // The render block as the frames see it: movie_fps only times the movie (its stage's own settings hold the rate).
   json frames_block = block(m.scene, "render");
   frames_block.erase("movie_fps");
+  // Keys one renderer does not read change none of its pixels (SCHEMA.md; the preview reads the camera, lights,
+  // floor, materials, gl_samples and exposure): a preview is not redone for the path tracer's spp, nor a trace for
+  // gl_samples. The renderer itself is the resolved one below (the block's, or --renderer).
+  frames_block.erase("renderer");
+  if (cfg.renderer == "gl")
+    for (const char* k : {"spp", "max_depth", "russian_roulette_depth", "caustics", "max_radiance", "seed",
+                          "ray_epsilon"})
+      frames_block.erase(k);
+  else
+    frames_block.erase("gl_samples");
   json settings = {{"render", frames_block},
                    {"renderer", cfg.renderer},
                    {"size", {cfg.camera.width, cfg.camera.height}},

@@ -312,6 +312,32 @@ TEST(CliRun, AStageStoppedPartWayKeepsTheFramesItFinished) {
   EXPECT_TRUE(has(r.err, "run: render   1 frame(s)")) << r.err;  // before: 3
 }
 
+// Keys the renderer in use does not read do not redo its frames (helper-31's review: spp or caustics with the gl
+// preview redid every frame and the movie, the PNGs byte for byte the same); keys it reads still do.
+TEST(CliRun, KeysTheRendererDoesNotReadRedoNothing) {
+  Scratch s;
+  const fs::path scene = s.path() / "tiny.json", out = s.path() / "out";
+  nlohmann::json j = tiny_scene();  // the gl preview
+  write_scene(scene, j);
+  const std::string args = "run " + scene.string() + " -o " + out.string() + " -q";
+  ASSERT_EQ(run_mpsfx(args, s.path()).status, 0);
+  const Times first = times(out);
+  j["render"]["spp"] = 4;
+  j["render"]["caustics"] = true;
+  j["render"]["seed"] = 7;
+  write_scene(scene, j);
+  auto r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: movie    up to date")) << r.err;
+  EXPECT_EQ(changed(first, times(out)), std::vector<std::string>{"cache/manifest.json"});  // the blocks refreshed
+  j["render"]["gl_samples"] = 4;  // read by the preview
+  write_scene(scene, j);
+  r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
+}
+
 TEST(CliRun, DivergenceStopsThePipelineWithExitThreeAndKeepsTheFrames) {
   Scratch s;
   const fs::path scene = s.path() / "diverges.json", out = s.path() / "out";
