@@ -56,6 +56,7 @@ void add_render(CLI::App& app, int& exit_code) {
     req.scene_label = m.scene_file.empty() ? (cache_dir(dir) / "manifest.json").string() : m.scene_file;
     for (const auto& mat : m.materials) req.materials.push_back({mat.name, mat.kind});
     for (const auto& f : frames) req.frames.push_back(f.index);
+    if (!m.frames.empty()) req.last_frame = m.frames.back().index;
     if (!opt->renderer.empty()) req.renderer = opt->renderer;
     if (opt->spp != 0) req.spp = opt->spp;
     if (!opt->size.empty()) req.size = parse_image_size(opt->size);

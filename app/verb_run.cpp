@@ -230,7 +230,11 @@ Manifest stage_simulate(const RunOpts& o, const SceneSpec& scene, const fs::path
   try {
     const RunResult r = run_to_cache(scene, ro);
     plot_bubble_metrics(dir);
-    say("simulate", fmt::format("{} frames, {} steps in {:.1f} s", r.frames_written, r.stats.steps, seconds_since(t0)));
+    say("simulate", fmt::format("{} frames, {} steps in {:.1f} s{}", r.frames_written, r.stats.steps,
+                                seconds_since(t0),
+                                r.stale_frames_removed ? fmt::format(" ({} frame file(s) of an earlier run removed)",
+                                                                     r.stale_frames_removed)
+                                                       : std::string()));
   } catch (const DivergenceError&) {
     // run_to_cache kept every frame written before the failure and put the diagnosis in the manifest.
     plot_bubble_metrics(dir);
@@ -301,6 +305,7 @@ void stage_render(const RunOpts& o, const Plan& plan, const Manifest& m) {
   const fs::path& dir = plan.dir;
   render::RenderRequest req = plan.render;
   req.scene = m.scene;  // the manifest's copy, refreshed by stage_simulate
+  if (!m.frames.empty()) req.last_frame = m.frames.back().index;
   req.materials.clear();
   for (const auto& mat : m.materials) req.materials.push_back({mat.name, mat.kind});
   const render::MeshDirectory meshes = render::scan_mesh_dir(dir / "mesh");

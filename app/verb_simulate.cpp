@@ -44,6 +44,9 @@ void add_simulate(CLI::App& app, int& exit_code) {
     }
     plot_bubble_metrics(opt.out_dir);
     if (!r.note.empty()) std::fprintf(stderr, "note: %s\n", r.note.c_str());
+    if (r.stale_frames_removed > 0)
+      std::fprintf(stderr, "note: removed %zu frame file(s) of an earlier run from %s\n", r.stale_frames_removed,
+                   (opt.out_dir / "cache").c_str());
     const auto& s = r.stats;
     std::printf("simulated %s: %zu fluid + %zu wall particles, %.4g s in %ld steps, %d frames -> %s\n",
                 scene.name.c_str(), r.fluid_particles, r.wall_particles, s.sim_time, s.steps, r.frames_written,

@@ -75,7 +75,8 @@ void check_not_stale(const MeshDirectory& meshes, const std::vector<int>& frames
       if (m.solid) continue;
       if (!other_is_output && is_older(m.path, o))
         throw InputError(m.path.string(), "",
-                         fmt::format("is older than {} (the simulation was run again since this frame was surfaced); {}",
+                         fmt::format("is older than {} (the simulation was run again since this frame was "
+                                     "surfaced); {}",
                                      o.string(), redo));
       if (other_is_output && is_older(o, m.path))
         throw InputError(o.string(), "",

@@ -59,15 +59,8 @@ static int run_process(const std::vector<std::string>& args, const fs::path& err
 std::vector<int> frame_image_indices(const fs::path& dir) {
   std::vector<int> frames;
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string n = e.path().filename().string();
-    if (n.size() < 14 || n.rfind("frame_", 0) != 0 || e.path().extension() != ".png") continue;
-    const std::string digits = n.substr(6, n.size() - 10);
-    if (digits.size() < 4 || digits.size() > 9 ||
-        !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); }))
-      continue;
-    frames.push_back(std::stoi(digits));
-  }
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (const auto k = frame_index_of(e.path().filename().string(), "frame_", ".png")) frames.push_back(*k);
   return frames;
 }
 
@@ -123,7 +116,8 @@ MovieSummary make_movie(const MovieRequest& req) {
       // no mesh files: nothing to compare with
     }
     if (meshes)
-      check_not_stale(*meshes, frames, image, true, fmt::format("render it again (`mpsfx render {}`)", req.frames_dir.parent_path().string()));
+      check_not_stale(*meshes, frames, image, true,
+                      fmt::format("render it again (`mpsfx render {}`)", req.frames_dir.parent_path().string()));
   }
   // All frames must share one size (ffmpeg would fail on the first odd one, less clearly).
   int w0 = 0, h0 = 0;

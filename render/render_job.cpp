@@ -63,6 +63,13 @@ RenderSummary render_sequence(const RenderRequest& req) {
                   fmt::format("run `mpsfx surface {}` first", req.dir.string()));
   const fs::path out = frames_dir(req.dir);
   ensure_writable_dir(out);
+  if (req.last_frame) {
+    const std::size_t n = remove_frame_files_after(out, "frame_", ".png", *req.last_frame) +
+                          remove_frame_files_after(out, "frame_", ".exr", *req.last_frame);
+    if (n > 0)
+      spdlog::warn("{}: removed {} frame image(s) after the cache's last frame, {} (an earlier, longer run's)",
+                   out.string(), n, *req.last_frame);
+  }
 
   RenderSummary summary;
   summary.renderer = cfg.renderer;

@@ -29,6 +29,8 @@ struct RenderRequest {
   bool progress = true;
   int threads = 0;               // Embree's worker count (the TBB limit is the caller's)
   std::string embree_isa;
+  // The cache's last frame: frame images after it (an earlier, longer run's) are removed before rendering.
+  std::optional<int> last_frame;
   // Called after each frame's files are written (`mpsfx run` records them at once: an interrupted stage keeps them).
   std::function<void(int frame)> on_frame_written;
 };

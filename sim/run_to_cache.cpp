@@ -105,6 +105,9 @@ RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
   // disk) keeps it, so `mpsfx info` can tell it from a finished one.
   man.extra["status"] = "running";
   write(0);
+  // Frame files of an earlier, longer run in this folder after this run's last frame belong to no manifest any more:
+  // removed when the run ends (completed or diverged), so that they do not stay beside this cache.
+  auto remove_stale = [&] { return remove_frame_files_after(cdir, "frame_", ".vdb", man.frames.back().index); };
   try {
     for (int k = 1; k < nframes; ++k) {
       res.stats.merge(sim.advance_to(k / scene.fps));
@@ -116,8 +119,10 @@ RunResult run_dim(const SceneSpec& scene, const RunOptions& opt) {
     man.extra["status"] = "diverged";
     man.extra["diagnosis"] = e.what();
     write_manifest(opt.out_dir, man);
+    remove_stale();
     throw;
   }
+  res.stale_frames_removed = remove_stale();
   man.extra["status"] = "complete";
   man.extra["steps"] = res.stats.steps;
   man.extra["stepping_seconds"] = res.stats.wall_seconds;

@@ -57,6 +57,7 @@ struct RunResult {
   RunStats stats;
   std::size_t fluid_particles = 0, wall_particles = 0;
   std::string note;  // how --until was met when it was not a frame time (empty otherwise)
+  std::size_t stale_frames_removed = 0;  // cache frame files of an earlier run that the new manifest does not list
 };
 
 // simulate: writes DIR/cache/frame_NNNN.vdb and DIR/cache/manifest.json (updated after every frame, so it

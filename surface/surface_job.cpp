@@ -36,21 +36,22 @@ namespace {
 
 bool surfaced_kind(const std::string& kind) { return kind != "wall"; }
 
-// The name in an output file name "<name>_NNNN.<ext>" (at least 4 digits), or "" if it is not one of ours.
-std::string output_name(const fs::path& p, const char* ext) {
-  if (p.extension() != ext) return "";
-  const std::string stem = p.stem().string();
-  const std::size_t us = stem.rfind('_');
-  if (stem.empty() || stem[0] == '.' || us == std::string::npos || us == 0 || stem.size() - us - 1 < 4) return "";
-  for (std::size_t k = us + 1; k < stem.size(); ++k)
-    if (!std::isdigit(static_cast<unsigned char>(stem[k]))) return "";
-  return stem.substr(0, us);
+// The name in an output file name "<name>_NNNN.<ext>" (4 to 9 digits) and its frame, or "" if it is not one of ours.
+std::string output_name(const fs::path& p, const char* ext, int* frame = nullptr) {
+  const std::string file = p.filename().string();
+  const std::size_t us = p.stem().string().rfind('_');
+  if (file.empty() || file[0] == '.' || us == std::string::npos || us == 0) return "";
+  const auto k = frame_index_of(file, file.substr(0, us + 1), ext);
+  if (!k) return "";
+  if (frame) *frame = *k;
+  return file.substr(0, us);
 }
 
 }  // namespace
 
 std::size_t remove_foreign_outputs(const fs::path& dir, const std::set<std::string>& fluids,
-                                   const std::set<std::string>& solids, std::map<std::string, std::size_t>& removed) {
+                                   const std::set<std::string>& solids, std::map<std::string, std::size_t>& removed,
+                                   int last_frame, std::size_t* removed_after) {
   std::size_t n = 0;
   auto sweep = [&](const fs::path& sub, const char* ext, bool meshes) {
     std::error_code ec;
@@ -58,13 +59,19 @@ std::size_t remove_foreign_outputs(const fs::path& dir, const std::set<std::stri
     std::vector<std::pair<fs::path, std::string>> doomed;
     for (const auto& e : fs::directory_iterator(sub, ec)) {
       if (!e.is_regular_file()) continue;
-      const std::string name = output_name(e.path(), ext);
-      if (name.empty() || fluids.count(name)) continue;
-      if (meshes && name.rfind("solid_", 0) == 0 && solids.count(name.substr(6))) continue;
-      doomed.emplace_back(e.path(), name);
+      int frame = 0;
+      const std::string name = output_name(e.path(), ext, &frame);
+      if (name.empty()) continue;
+      const bool known = fluids.count(name) || (meshes && name.rfind("solid_", 0) == 0 && solids.count(name.substr(6)));
+      if (known && frame <= last_frame) continue;
+      doomed.emplace_back(e.path(), known ? std::string() : name);
     }
-    for (const auto& [path, name] : doomed)
-      if (fs::remove(path, ec)) { ++removed[name]; ++n; }
+    for (const auto& [path, name] : doomed) {
+      if (!fs::remove(path, ec)) continue;
+      ++n;
+      if (name.empty()) { if (removed_after) ++*removed_after; }
+      else ++removed[name];
+    }
   };
   sweep(dir / "mesh", ".ply", true);
   sweep(dir / "levelset", ".vdb", false);
@@ -158,10 +165,15 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
     for (std::size_t m : surfaced) fluids.insert(file_safe_name(manifest.materials[m].name));
     for (const auto& s : solids) solid_names.insert(file_safe_name(s.name));
     std::map<std::string, std::size_t> removed;
-    report.removed_files = remove_foreign_outputs(opt.dir, fluids, solid_names, removed);
+    std::size_t after = 0;
+    const int last = manifest.frames.empty() ? -1 : manifest.frames.back().index;
+    report.removed_files = remove_foreign_outputs(opt.dir, fluids, solid_names, removed, last, &after);
     for (const auto& [name, count] : removed)
       warn(fmt::format("{}: removed {} mesh/level-set file(s) of '{}', which this cache's scene no longer has",
                        opt.dir.string(), count, name));
+    if (after > 0)
+      warn(fmt::format("{}: removed {} mesh/level-set file(s) of frames after the cache's last, {} (an earlier, "
+                       "longer run's)", opt.dir.string(), after, last));
   }
   report.settings = settings;
   report.frames_in_parallel = in_flight;

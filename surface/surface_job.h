@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -56,8 +57,12 @@ SurfaceJobReport run_surface_job(const Manifest& manifest, const std::vector<Fra
 // (file-safe, as below) is not among `fluids` / `solids`: meshes of a material or wall removed from the scene,
 // which the renderer would otherwise still draw. Other files are left alone. Counts per name in `removed`;
 // returns the total. run_surface_job calls it first, with the names of the cache's scene.
+// Also removes those of known names for frames after `last_frame` (an earlier, longer run's), counted in
+// `removed_after`.
 std::size_t remove_foreign_outputs(const std::filesystem::path& dir, const std::set<std::string>& fluids,
-                                   const std::set<std::string>& solids, std::map<std::string, std::size_t>& removed);
+                                   const std::set<std::string>& solids, std::map<std::string, std::size_t>& removed,
+                                   int last_frame = std::numeric_limits<int>::max(),
+                                   std::size_t* removed_after = nullptr);
 
 // Output names: DIR/mesh/<name>_NNNN.ply, DIR/levelset/<name>_NNNN.vdb, DIR/mesh/solid_<name>_NNNN.ply.
 // Characters other than letters, digits, '-' and '_' in a name become '_'.

@@ -8,7 +8,9 @@
 // The points grid is named "particles"; file metadata holds "mpsfx_frame", "mpsfx_time", "mpsfx_dimension"
 // (and the format tag, count, scalar names, order key and voxel size). docs/cache.md describes it in full.
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -47,6 +49,12 @@ struct Manifest {
 
 std::filesystem::path cache_dir(const std::filesystem::path& out_dir);  // DIR/cache
 std::string frame_file_name(int index);                                 // frame_NNNN.vdb
+// The frame index of a file named <prefix>NNNN<ext> (4 to 9 digits), e.g. ("frame_0012.vdb", "frame_", ".vdb") -> 12.
+std::optional<int> frame_index_of(const std::string& file_name, std::string_view prefix, std::string_view ext);
+// Removes the files <prefix>NNNN<ext> in `dir` with NNNN > last: frames of an earlier, longer run that no manifest
+// lists any more. Returns how many.
+std::size_t remove_frame_files_after(const std::filesystem::path& dir, std::string_view prefix, std::string_view ext,
+                                     int last);
 
 // How write_frame stores a frame. The defaults suit the solver's output; see docs/cache.md for the format.
 struct FrameWriteOptions {

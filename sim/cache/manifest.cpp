@@ -5,11 +5,14 @@
 // indices strictly increase, frame files are plain relative names.
 #include "sim/cache/cache.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -78,6 +81,30 @@ fs::path cache_dir(const fs::path& out_dir) { return out_dir / "cache"; }
 std::string frame_file_name(int index) {
   if (index < 0) throw std::invalid_argument(fmt::format("frame index must be >= 0, got {}", index));
   return fmt::format("frame_{:04d}.vdb", index);
+}
+
+std::optional<int> frame_index_of(const std::string& file_name, std::string_view prefix, std::string_view ext) {
+  if (file_name.size() < prefix.size() + ext.size() + 4 || file_name.compare(0, prefix.size(), prefix) != 0 ||
+      file_name.compare(file_name.size() - ext.size(), ext.size(), ext) != 0)
+    return std::nullopt;
+  const std::string digits = file_name.substr(prefix.size(), file_name.size() - prefix.size() - ext.size());
+  if (digits.size() > 9 ||
+      !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c) != 0; }))
+    return std::nullopt;
+  return std::stoi(digits);
+}
+
+std::size_t remove_frame_files_after(const fs::path& dir, std::string_view prefix, std::string_view ext, int last) {
+  std::error_code ec;
+  std::vector<fs::path> doomed;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (!e.is_regular_file(ec)) continue;
+    const auto k = frame_index_of(e.path().filename().string(), prefix, ext);
+    if (k && *k > last) doomed.push_back(e.path());
+  }
+  std::size_t n = 0;
+  for (const auto& p : doomed) n += fs::remove(p, ec) ? 1 : 0;
+  return n;
 }
 
 void write_manifest(const fs::path& out_dir, const Manifest& m) {

@@ -338,6 +338,32 @@ TEST(CliRun, KeysTheRendererDoesNotReadRedoNothing) {
   EXPECT_TRUE(has(r.err, "run: render   3 frame(s)")) << r.err;
 }
 
+// A shorter run into the same folder leaves nothing of the longer one's last frames (helper-31's review: after an
+// 0.08 s run, an 0.04 s one left 30 files where 15 belonged; the movie left them out, a glob or another tool did
+// not): the cache frames, meshes, level sets and images after the new cache's last frame are removed, with a note.
+TEST(CliRun, AShorterRunLeavesNoFramesOfTheLongerOne) {
+  Scratch s;
+  const fs::path scene = s.path() / "tiny.json", out = s.path() / "out";
+  nlohmann::json j = tiny_scene();  // frames at 0, 0.04, 0.08
+  write_scene(scene, j);
+  const std::string args = "run " + scene.string() + " -o " + out.string() + " -q";
+  ASSERT_EQ(run_mpsfx(args, s.path()).status, 0);
+  const std::vector<std::string> last = {"cache/frame_0002.vdb", "mesh/water_0002.ply", "mesh/solid_tank_0002.ply",
+                                         "levelset/water_0002.vdb", "frames/frame_0002.png"};
+  for (const auto& f : last) ASSERT_TRUE(fs::exists(out / f)) << f;
+  j["time"]["end"] = 0.04;
+  write_scene(scene, j);
+  const auto r = run_mpsfx(args, s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const auto& f : last) EXPECT_FALSE(fs::exists(out / f)) << f;
+  for (const char* f : {"cache/frame_0001.vdb", "mesh/water_0001.ply", "frames/frame_0001.png", "movie.mp4"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_TRUE(has(r.err, "(1 frame file(s) of an earlier run removed)")) << r.err;
+  EXPECT_TRUE(has(r.err, "removed 3 mesh/level-set file(s) of frames after the cache's last, 1")) << r.err;
+  EXPECT_TRUE(has(r.out + r.err, "removed 1 frame image(s) after the cache's last frame, 1")) << r.out << r.err;
+  EXPECT_EQ(times(out).size(), 1u + 2 + 4 + 2 + 1);  // manifest, 2 cache frames, 4 meshes, 2 images, the movie
+}
+
 TEST(CliRun, DivergenceStopsThePipelineWithExitThreeAndKeepsTheFrames) {
   Scratch s;
   const fs::path scene = s.path() / "diverges.json", out = s.path() / "out";
