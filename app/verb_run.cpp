@@ -256,7 +256,12 @@ void stage_surface(const RunOpts& o, const Plan& plan, const Manifest& m) {
   // The cache the meshes were made from, too: another simulation's cache put in place with its old mtimes (cp -a,
   // rsync -a) is newer than nothing here, and its frames are not those the meshes show.
   const std::string code_sim = m.extra.is_object() ? m.extra.value("code_sim", "") : "";
-  const json settings = {{"surface", block(m.scene, "surface")}, {"materials", plan.surfaced}, {"solids", plan.solids},
+  // The surface block resolved (a default spelt out is no change).
+  const auto surface_settings = surface::SurfaceSettings::from_params(
+      Params::from_json(m.scene.is_object() ? m.scene : json::object(), m.scene_file).child_or_empty("surface"),
+      m.l0);
+  const json settings = {{"surface", surface::to_json(surface_settings)}, {"materials", plan.surfaced},
+                         {"solids", plan.solids},
                          {"code", MPSFX_CODE_SURFACE},
                          {"cache", {{"simulation", simulation_part(m.scene)}, {"code_sim", code_sim}}}};
   Stamp stamp = Stamp::read(dir / "mesh" / ".run_surface.json");

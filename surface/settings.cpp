@@ -38,6 +38,22 @@ std::vector<FilterOp> LevelSetSettings::default_filters() {
   return {{FilterOp::Kind::MeanCurvature, 0.25}};
 }
 
+nlohmann::json to_json(const SurfaceSettings& s) {
+  nlohmann::json filters = nlohmann::json::array();
+  for (const auto& f : s.levelset.filters) filters.push_back({{"kind", filter_name(f.kind)}, {"amount", f.amount}});
+  return {{"method", method_name(s.method)},
+          {"voxel", s.voxel},
+          {"slab_depth", s.slab_depth},
+          {"solid_thickness", s.solid_thickness},
+          {"calibrate", s.calibrate},
+          {"levelset",
+           {{"radius", s.levelset.radius},
+            {"filters", filters},
+            {"renormalization", s.levelset.renormalization == Renormalization::Weno5 ? "weno5" : "first_order"},
+            {"adaptivity", s.levelset.adaptivity}}},
+          {"mc", {{"kernel_radius", s.mc.kernel_radius}}}};
+}
+
 SurfaceSettings SurfaceSettings::from_params(const Params& p, double l0) {
   SurfaceSettings s;
   const std::string m = p.choice("method", "levelset", {"levelset", "mc"});

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "sim/util/params.h"
 
 namespace mpsfx::surface {
@@ -58,6 +60,10 @@ struct SurfaceSettings {
   // `l0` resolves the defaults given in l0.
   static SurfaceSettings from_params(const Params& surface_block, double l0);
 };
+
+// Every field, resolved (defaults written out): equal JSON, equal settings. `mpsfx run` records it, so a block that
+// spells out a default is not taken for a change.
+nlohmann::json to_json(const SurfaceSettings& s);
 
 // Why the level-set method cannot run with these settings (its spheres span fewer than kMinRadiusVoxels voxels,
 // which ParticlesToLevelSet would drop), or empty when it can or the method is another. `mpsfx surface` and the

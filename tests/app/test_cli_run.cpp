@@ -179,8 +179,17 @@ TEST(CliRun, RunsEveryStageThenOnlyWhatIsStale) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(has(r.err, "run: render   3 frame(s) with gl at 32x24")) << r.err;
 
+  // A surface block that spells out the defaults is no change (helper-31's review: it redid the surface, render
+  // and movie stages, the meshes byte for byte the same): the stamp holds the resolved settings.
+  j["surface"] = {{"voxel", 0.6}, {"method", "levelset"}};
+  write_scene(scene, j);
+  r = run_mpsfx(args + " --size 32x24", s.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(has(r.err, "run: surface  up to date")) << r.err;
+  EXPECT_TRUE(has(r.err, "run: render   up to date")) << r.err;
+
   // The surface block changed: every frame surfaced and rendered again, the simulation kept.
-  j["surface"] = {{"voxel", 0.6}};
+  j["surface"] = {{"voxel", 0.62}};
   write_scene(scene, j);
   before = times(out);
   r = run_mpsfx(args + " --size 32x24", s.path());
