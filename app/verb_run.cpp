@@ -153,6 +153,7 @@ struct Plan {
   fs::path dir;
   std::vector<std::string> surfaced;  // materials the surface stage meshes (every kind but "wall")
   std::vector<std::string> solids;    // the scene's walls, meshed from their definitions
+  surface::SurfaceSettings surface;   // the scene's surface block, resolved
   render::RenderRequest render;       // overrides and thread count; scene and materials filled per run
 };
 
@@ -160,10 +161,10 @@ Plan check_before_simulating(const RunOpts& o, const SceneSpec& scene) {
   Plan p;
   p.dir = o.out.empty() ? default_out_dir(scene.name) : fs::path(o.out);
   const Params params = Params::from_json(scene.json, scene.file);
-  const auto settings = surface::SurfaceSettings::from_params(params.child_or_empty("surface"), scene.l0);
-  if (const std::string reason = surface::levelset_resolution_problem(settings); !reason.empty())
+  p.surface = surface::SurfaceSettings::from_params(params.child_or_empty("surface"), scene.l0);
+  if (const std::string reason = surface::levelset_resolution_problem(p.surface); !reason.empty())
     throw InputError(scene.file, "/surface/voxel", reason);
-  for (const auto& s : surface::solids_from_scene(scene.json, scene.file, scene.dimension, settings.slab_depth))
+  for (const auto& s : surface::solids_from_scene(scene.json, scene.file, scene.dimension, p.surface.slab_depth))
     p.solids.push_back(s.name);
   for (const auto& m : scene.materials)
     if (m.kind != "wall") p.surfaced.push_back(m.name);
@@ -257,10 +258,7 @@ void stage_surface(const RunOpts& o, const Plan& plan, const Manifest& m) {
   // rsync -a) is newer than nothing here, and its frames are not those the meshes show.
   const std::string code_sim = m.extra.is_object() ? m.extra.value("code_sim", "") : "";
   // The surface block resolved (a default spelt out is no change).
-  const auto surface_settings = surface::SurfaceSettings::from_params(
-      Params::from_json(m.scene.is_object() ? m.scene : json::object(), m.scene_file).child_or_empty("surface"),
-      m.l0);
-  const json settings = {{"surface", surface::to_json(surface_settings)}, {"materials", plan.surfaced},
+  const json settings = {{"surface", surface::to_json(plan.surface)}, {"materials", plan.surfaced},
                          {"solids", plan.solids},
                          {"code", MPSFX_CODE_SURFACE},
                          {"cache", {{"simulation", simulation_part(m.scene)}, {"code_sim", code_sim}}}};

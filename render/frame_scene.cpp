@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "sim/cache/cache.h"
 #include "sim/util/error.h"
 
 namespace fs = std::filesystem;
@@ -24,11 +25,10 @@ static bool parse_mesh_name(const fs::path& p, MeshFile& out) {
   const std::string stem = p.stem().string();
   if (stem.empty() || stem[0] == '.') return false;  // temporaries of atomic writes
   const std::size_t us = stem.rfind('_');
-  if (us == std::string::npos || us == 0 || stem.size() - us - 1 < 4) return false;
-  const std::string digits = stem.substr(us + 1);
-  if (!std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); })) return false;
-  if (digits.size() > 9) return false;
-  out.frame = std::stoi(digits);
+  if (us == std::string::npos || us == 0) return false;
+  const auto frame = frame_index_of(stem, stem.substr(0, us + 1), "");  // 4 to 9 digits, as every frame file
+  if (!frame) return false;
+  out.frame = *frame;
   out.name = stem.substr(0, us);
   out.solid = out.name.rfind("solid_", 0) == 0 && out.name.size() > 6;
   if (out.solid) out.name = out.name.substr(6);

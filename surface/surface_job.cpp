@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <exception>
